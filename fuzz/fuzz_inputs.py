@@ -94,6 +94,53 @@ def run_main(argv):
     return code, out.getvalue(), err.getvalue()
 
 
+def snapshot(folder):
+    """{relative path: (size, mtime_ns)} of every file under ``folder``."""
+    snap = {}
+    for root, _, files in os.walk(folder):
+        for f in files:
+            fp = os.path.join(root, f)
+            try:
+                st = os.stat(fp)
+            except OSError:
+                continue
+            snap[os.path.relpath(fp, folder)] = (st.st_size, st.st_mtime_ns)
+    return snap
+
+
+def check_files(code, before, after):
+    """No temporary left behind, and a failing command creates or changes no file."""
+    parts = [f for f in after if f.endswith(".part")]
+    if parts:
+        return f"temporary file(s) left behind: {parts[:3]}"
+    if code != 0:
+        changed = [f for f in after if before.get(f) != after[f]]
+        if changed:
+            return f"failing command created or changed {changed[:3]}"
+    return None
+
+
+class Progress:
+    """Progress on stderr every ``every`` seconds, and each problem as found."""
+
+    every = 60.0
+
+    def __init__(self, name, n):
+        self.name, self.n, self.t0 = name, n, time.perf_counter()
+        self.last = self.t0
+
+    def __call__(self, i, problems, new=None):
+        if new is not None and Progress.every:
+            print(f"[{self.name}] PROBLEM at input {i}: {repr(new)[:400]}", file=sys.stderr,
+                  flush=True)
+        now = time.perf_counter()
+        if Progress.every and (now - self.last >= Progress.every or i == self.n):
+            self.last = now
+            rate = i / max(now - self.t0, 1e-9)
+            print(f"[{self.name}] {i}/{self.n} inputs, {len(problems)} problems, "
+                  f"{rate:.1f}/s, {now - self.t0:.0f} s", file=sys.stderr, flush=True)
+
+
 def check_cli(argv, code, out, err, outfiles=()):
     """Return a problem description, or None when the contract holds."""
     if "Traceback" in out or "Traceback" in err:
@@ -122,23 +169,27 @@ def check_cli(argv, code, out, err, outfiles=()):
 def fuzz_units(n, seed):
     r = random.Random(seed)
     kinds = [("m", "kg"), ("h0", "m"), ("v0", "m/s"), ("k", "N/m"), ("b", "N s/m"),
-             ("tau", "s"), ("g", "m/s^2")]
+             ("tau", "s"), ("g", "m/s^2"), ("alpha", "-")]
     problems = []
-    for _ in range(n):
+    prog = Progress("units", n)
+    for i in range(1, n + 1):
         text = rnd_token(r)
         name, unit = r.choice(kinds)
+        p = None
         try:
             val = cli._quantity(text, name, unit)
         except ValueError as exc:
             msg = str(exc)
             if "\n" in msg.strip() or not msg:
-                problems.append((text, f"multi-line/empty message {msg!r}"))
-            continue
+                p = (text, f"multi-line/empty message {msg!r}")
         except Exception as exc:  # noqa: BLE001 - this is what we look for
-            problems.append((text, f"{type(exc).__name__}: {exc}"))
-            continue
-        if not isinstance(val, float) or math.isnan(val):
-            problems.append((text, f"returned {val!r}"))
+            p = (text, f"{type(exc).__name__}: {exc}")
+        else:
+            if not isinstance(val, float) or math.isnan(val):
+                p = (text, f"returned {val!r}")
+        if p:
+            problems.append(p)
+        prog(i, problems, p)
     return problems
 
 
@@ -188,34 +239,55 @@ def mutate_simulate(r, tmp):
     return argv, outfiles
 
 
-def fuzz_simulate(n, seed):
-    r = random.Random(seed)
-    problems = []
+@contextlib.contextmanager
+def _in_tempdir():
+    """Run in a fresh temporary folder (mutated output paths are relative)."""
     cwd = os.getcwd()
     with tempfile.TemporaryDirectory() as tmp:
-        # mutated --csv/--plot values are relative paths: write them in tmp
         os.chdir(tmp)
         try:
-            return _fuzz_simulate_in(r, tmp, n, problems)
+            yield tmp
         finally:
             os.chdir(cwd)
 
 
-def _fuzz_simulate_in(r, tmp, n, problems):
-    if True:
-        for _ in range(n):
+def _clean(tmp, keep):
+    """Remove everything under ``tmp`` but the files in ``keep``."""
+    for root, dirs, files in os.walk(tmp, topdown=False):
+        for f in files:
+            fp = os.path.join(root, f)
+            if os.path.relpath(fp, tmp) not in keep:
+                os.remove(fp)
+        for d in dirs:
+            dp = os.path.join(root, d)
+            if not os.path.islink(dp):
+                try:
+                    os.rmdir(dp)
+                except OSError:
+                    pass
+
+
+def _run_checked(argv, tmp, outfiles=(), keep=()):
+    """Run one command line in ``tmp``; return a problem or None."""
+    before = snapshot(tmp)
+    code, out, err = run_main(argv)
+    after = snapshot(tmp)
+    p = check_cli(argv, code, out, err, outfiles) or check_files(code, before, after)
+    _clean(tmp, set(keep))
+    return p
+
+
+def fuzz_simulate(n, seed):
+    r = random.Random(seed)
+    problems = []
+    prog = Progress("simulate", n)
+    with _in_tempdir() as tmp:
+        for i in range(1, n + 1):
             argv, outfiles = mutate_simulate(r, tmp)
-            code, out, err = run_main(argv)
-            p = check_cli(argv, code, out, err, outfiles)
+            p = _run_checked(argv, tmp, outfiles)
             if p:
                 problems.append((argv, p))
-            for f in outfiles:
-                if os.path.exists(f):
-                    os.remove(f)
-            for f in os.listdir(tmp):          # anything a mutated option wrote
-                fp = os.path.join(tmp, f)
-                if os.path.isfile(fp):
-                    os.remove(fp)
+            prog(i, problems, problems[-1] if p else None)
     return problems
 
 
@@ -268,15 +340,25 @@ def mutate_trace(r, path):
             fh.write(sep.join(row) + "\n")
 
 
+def _write_good(path, r, kind="force"):
+    t, F = _good_trace(r)
+    if kind == "acceleration":       # impactor acceleration [g], positive downwards
+        sig = 1.0 - F / (0.1 * 9.80665)
+        np.savetxt(path, np.c_[t * 1e3, sig], delimiter=",", header="time_ms,a_g",
+                   comments="")
+    else:
+        np.savetxt(path, np.c_[t, F], delimiter=",", header="t,F", comments="")
+
+
 def fuzz_trace(n, seed):
+    """``viscoimpact analyze FILE.csv``: mutated trace files (with mutated
+    impact and specimen options)."""
     r = random.Random(seed)
     problems = []
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
-        os.chdir(tmp)
-        stack.callback(os.chdir, cwd)
+    prog = Progress("trace", n)
+    with _in_tempdir() as tmp:
         path = os.path.join(tmp, "trace.csv")
-        for _ in range(n):
+        for i in range(1, n + 1):
             mutate_trace(r, path)
             argv = ["analyze", path, "--m", r.choice(["0.1", "100 g", rnd_token(r)]),
                     r.choice(["--v0", "--h0"]), r.choice(["0.99", "0.05", rnd_token(r)]),
@@ -284,66 +366,314 @@ def fuzz_trace(n, seed):
                     "--thickness", r.choice(["0.5e-3", "0.5 mm", rnd_token(r)])]
             if r.random() < 0.3:
                 argv.append("--json")
-            code, out, err = run_main(argv)
-            p = check_cli(argv, code, out, err)
+            p = _run_checked(argv, tmp, keep=["trace.csv"])
             if p:
                 problems.append((argv[2:], p))
+            prog(i, problems, problems[-1] if p else None)
+    return problems
+
+
+#: output paths (relative to the temporary folder) and what is there
+OUT_PATHS = ["out.csv", "sub/out.csv", "nodir/out.csv", "", " ", "a\x00b.csv", "x" * 300 + ".csv",
+             "/proc/version/x.csv", "sub", "sub/", ".", "..", "-", "--json", "good.csv",
+             "./good.csv", "accel.csv", "o\nut.csv", "😀.csv", "out.png", "/dev/full",
+             "/proc/self/status", "good.csv/x.csv"]
+
+
+def _out_path(r):
+    return r.choice(OUT_PATHS) if r.random() < 0.7 else rnd_token(r)
+
+
+TRACE_OPTIONS = {
+    "--g": lambda r: r.choice(["0", "9.81", "9.80665", "1 g0", rnd_token(r)]),
+    "--time-col": lambda r: r.choice(["0", "t", "time_ms", "1", "2", "-1", "x", "", rnd_token(r)]),
+    "--force-col": lambda r: r.choice(["1", "F", "0", "2", "-1", "a_g", "", rnd_token(r)]),
+    "--accel-col": lambda r: r.choice(["1", "a_g", "F", "3", "", rnd_token(r)]),
+    "--time-unit": lambda r: r.choice(["s", "ms", "us", "ns", "min", "m", "", "kg", rnd_token(r)]),
+    "--signal-unit": lambda r: r.choice(["N", "kN", "mN", "lbf", "g", "m/s^2", "mm/s^2",
+                                         "ft/s^2", "s", "", rnd_token(r)]),
+    "--polarity": lambda r: r.choice(["1", "-1", "0", "2", "+1", rnd_token(r)]),
+    "--baseline": lambda r: r.choice(["10", "50", "150", "199", "1000", "5000", "9", "0",
+                                      rnd_token(r)]),
+    "--threshold": lambda r: r.choice(["5", "3", "0.5", "0", "1e6", rnd_token(r)]),
+    "--release": lambda r: r.choice(["2", "1", "0", "10", "1e6", rnd_token(r)]),
+}
+ANALYZE_OPTIONS = {
+    "--radius": lambda r: r.choice(["2.5e-3", "2.5 mm", "0", rnd_token(r)]),
+    "--thickness": lambda r: r.choice(["0.5e-3", "0.5 mm", "1e-9", rnd_token(r)]),
+    "--sigma-ref": lambda r: r.choice(["1e7", "10 MPa", "1e12", "0", rnd_token(r)]),
+    "--smooth": lambda r: r.choice(["5", "7", "4", "3", "101", "100001", rnd_token(r)]),
+    "--csv": _out_path,
+}
+
+
+def _trace_opts(r, kind, table):
+    opts = []
+    if kind == "acceleration":
+        opts += [["--accel-col", "a_g"], ["--signal-unit", "g"], ["--time-unit", "ms"],
+                 ["--time-col", "time_ms"]]
+    for name, gen in table.items():
+        if r.random() < 0.12:
+            opts.append([name, gen(r)])
+    return opts
+
+
+def _mutate_opts(r, opts, table):
+    for _ in range(r.choice([0, 1, 1, 2, 3])):
+        k = r.random()
+        if k < 0.5 and opts:
+            o = r.choice(opts)
+            if len(o) > 1:
+                o[1] = rnd_token(r) if r.random() < 0.5 else table.get(o[0], rnd_token)(r)
+        elif k < 0.65 and opts:
+            opts.pop(r.randrange(len(opts)))
+        elif k < 0.75 and opts:
+            opts.append(list(r.choice(opts)))
+        elif k < 0.9:
+            name = r.choice(list(table))
+            opts.append([name, table[name](r)])
+        else:
+            opts.append([r.choice(["--x", "--csv", "--plot", "--out", "-m", "--force",
+                                   "--verbose=1"]), rnd_token(r)])
+    return opts
+
+
+def _setup_traces(tmp, r):
+    _write_good(os.path.join(tmp, "good.csv"), r)
+    _write_good(os.path.join(tmp, "accel.csv"), r, "acceleration")
+    os.makedirs(os.path.join(tmp, "sub"), exist_ok=True)
+    with open(os.path.join(tmp, "sub", "keep.txt"), "w") as fh:
+        fh.write("keeps sub/ a folder\n")
+    return ["good.csv", "accel.csv", os.path.join("sub", "keep.txt")]
+
+
+def fuzz_analyze(n, seed):
+    """``viscoimpact analyze``: every option (columns, units, detection,
+    specimen, --csv output paths) mutated on valid force and acceleration
+    traces, with a mutated trace now and then."""
+    r = random.Random(seed)
+    problems = []
+    prog = Progress("analyze", n)
+    with _in_tempdir() as tmp:
+        keep = _setup_traces(tmp, r)
+        for i in range(1, n + 1):
+            kind = "acceleration" if r.random() < 0.3 else "force"
+            f = "accel.csv" if kind == "acceleration" else "good.csv"
+            if r.random() < 0.1:
+                mutate_trace(r, os.path.join(tmp, "bad.csv"))
+                f = "bad.csv"
+            opts = [["--m", "0.1"], [r.choice(["--v0", "--h0"]), r.choice(["0.99", "0.05"])]]
+            opts += _trace_opts(r, kind, {**TRACE_OPTIONS, **ANALYZE_OPTIONS})
+            if r.random() < 0.3:
+                opts.append(["--json"])
+            opts = _mutate_opts(r, opts, {**TRACE_OPTIONS, **ANALYZE_OPTIONS})
+            argv = ["analyze", f] + [t for o in opts for t in o]
+            argv = [a for a in argv if a != "--verbose"]
+            p = _run_checked(argv, tmp, keep=keep)
+            if p:
+                problems.append((argv[1:], p))
+            prog(i, problems, problems[-1] if p else None)
     return problems
 
 
 FIT_MODELS = ["kelvin-voigt", "maxwell", "standard-solid", "hertz", "hunt-crossley", "KV", "",
-              "prony", "x"]
+              "prony", "x", "Kelvin_Voigt", "qlv", "power-law-damped",
+              "nonlinear-kelvin-voigt"]
+FIT_OPTIONS = {
+    "--model": lambda r: r.choice(FIT_MODELS),
+    "--fit-on": lambda r: r.choice(["force", "displacement", "both", "x", ""]),
+    "--separation": lambda r: r.choice(["force", "overlap", "x"]),
+    "--alpha": lambda r: r.choice(["0.05", "0", "1", "0.5", "2", rnd_token(r)]),
+    "--h0": lambda r: " ".join(r.choice(["0.05", "0.025", rnd_token(r)])
+                               for _ in range(r.choice([1, 1, 2, 3]))),
+    "--v0": lambda r: " ".join(r.choice(["1.0", "0.7", rnd_token(r)])
+                               for _ in range(r.choice([1, 1, 2, 3]))),
+}
 
 
 def fuzz_fit(n, seed):
     """``viscoimpact fit FILE... --m --v0|--h0 --model ... [--fit-on] [--linearity] [--json]``
-    on a valid synthetic trace, mutated trace files and mutated options."""
+    on valid synthetic traces, mutated trace files and mutated options
+    (all the trace options of ``analyze`` too)."""
     r = random.Random(seed)
     problems = []
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
-        os.chdir(tmp)
-        stack.callback(os.chdir, cwd)
-        good = os.path.join(tmp, "good.csv")
-        t, F = _good_trace(r)
-        np.savetxt(good, np.c_[t, F], delimiter=",", header="t,F", comments="")
-        bad = os.path.join(tmp, "bad.csv")
-        for _ in range(n):
+    prog = Progress("fit", n)
+    table = {**TRACE_OPTIONS, **FIT_OPTIONS}
+    with _in_tempdir() as tmp:
+        keep = _setup_traces(tmp, r)
+        for i in range(1, n + 1):
+            kind = "acceleration" if r.random() < 0.15 else "force"
+            good = "accel.csv" if kind == "acceleration" else "good.csv"
             files = [good]
             if r.random() < 0.3:
-                mutate_trace(r, bad)
-                files = [bad] if r.random() < 0.5 else [good, bad]
+                mutate_trace(r, os.path.join(tmp, "bad.csv"))
+                files = ["bad.csv"] if r.random() < 0.5 else [good, "bad.csv"]
             elif r.random() < 0.2:
                 files = [good, good]
+            model = r.choice(FIT_MODELS[:3]) if r.random() < 0.85 else r.choice(FIT_MODELS)
             opts = [["--m", "0.1"], ["--v0", " ".join(["1.0"] * len(files))],
-                    ["--model", r.choice(FIT_MODELS[:3]) if r.random() < 0.8
-                     else r.choice(FIT_MODELS)]]
+                    ["--model", model]]
             if r.random() < 0.2:
-                opts.append(["--fit-on", r.choice(["force", "displacement", "both", "x", ""])])
+                opts.append(["--fit-on", FIT_OPTIONS["--fit-on"](r)])
             if r.random() < 0.2:
                 opts.append(["--linearity"])
             if r.random() < 0.3:
                 opts.append(["--json"])
-            for _ in range(r.choice([0, 1, 1, 2])):
-                k = r.random()
-                o = r.choice(opts)
-                if k < 0.6 and len(o) > 1:
-                    o[1] = rnd_token(r)
-                elif k < 0.8:
-                    opts.remove(o)
-                else:
-                    opts.append([r.choice(["--h0", "--alpha", "--separation", "--g", "--x"]),
-                                 rnd_token(r)])
-            argv = ["fit", *files] + [t for o in opts for t in o[:1] + (o[1].split(" ")
-                                                                          if len(o) > 1 and o[0] == "--v0" else o[1:])]
-            code, out, err = run_main(argv)
-            p = check_cli(argv, code, out, err)
+            opts += _trace_opts(r, kind, TRACE_OPTIONS)
+            opts = _mutate_opts(r, opts, table)
+            argv = ["fit", *files]
+            for o in opts:
+                argv.append(o[0])
+                if len(o) > 1:
+                    argv += o[1].split(" ") if o[0] in ("--v0", "--h0") else o[1:]
+            argv = [a for a in argv if a != "--verbose"]
+            p = _run_checked(argv, tmp, keep=keep)
             if p:
                 problems.append((argv[1:], p))
+            prog(i, problems, problems[-1] if p else None)
     return problems
 
 
-ENTRIES = {"units": fuzz_units, "simulate": fuzz_simulate, "trace": fuzz_trace, "fit": fuzz_fit}
+# ---------------------------------------------------------------------------
+# reproduce: the real command (option parsing, folder handling, every file
+# write, the report) with the figure computations replaced by one tiny figure,
+# and disk-full failures injected at random writes
+class _DiskFull:
+    p = 0.0
+    r = random.Random(0)
+
+
+@contextlib.contextmanager
+def _fast_reproduce():
+    from viscoimpact import _files, reproduce as R
+
+    def tiny():
+        x = np.linspace(0.0, 1.0, 5)
+        def draw(fig, tables):
+            ax = fig.subplots()
+            ax.plot(tables["data"]["x"], tables["data"]["y"])
+        return R.FigureSpec("tiny", "tiny", "a tiny figure", {"data": {"x": x, "y": x ** 2},
+                            "extra": {"x": x}}, draw, figsize=(1.0, 1.0))
+
+    real_mkstemp = _files.tempfile.mkstemp
+
+    def mkstemp(*a, **k):
+        if _DiskFull.r.random() < _DiskFull.p:
+            raise OSError(28, "No space left on device")
+        return real_mkstemp(*a, **k)
+
+    class _Tempfile:           # the module _files sees, with a failing mkstemp
+        def __getattr__(self, name):
+            return mkstemp if name == "mkstemp" else getattr(tempfile, name)
+
+    saved = (R._BUILDERS, R.errata_rows, R.table1_data, R._start_table1, _files.tempfile,
+             R.table1_figure)
+    R._BUILDERS = (tiny,)
+    rows = R.errata_rows()[:2]
+    R.errata_rows = lambda: rows
+    R.table1_data = lambda: None
+    R._start_table1 = lambda: None
+    R.table1_figure = (lambda real: (lambda data: (None, "skipped by the fuzzer")
+                                     if data is None else real(data)))(R.table1_figure)
+    _files.tempfile = _Tempfile()
+    try:
+        yield
+    finally:
+        (R._BUILDERS, R.errata_rows, R.table1_data, R._start_table1, _files.tempfile,
+         R.table1_figure) = saved
+
+
+REPRO_OUT = ["rep", "rep/a/b", "sub", "sub/", ".", "", " ", "a\x00b", "x" * 300,
+             "good.csv", "good.csv/x", "/proc/version/x", "/proc/self/status", "-",
+             "--format", "re\np", "😀", "rep/../rep2"]
+REPRO_OPTIONS = {
+    "--out": lambda r: r.choice(REPRO_OUT) if r.random() < 0.8 else rnd_token(r),
+    "--format": lambda r: " ".join(r.choice(["png", "svg", "pdf", "", "PNG", "jpg"])
+                                   for _ in range(r.choice([1, 1, 2, 3]))),
+}
+
+
+def fuzz_reproduce(n, seed):
+    """``viscoimpact reproduce --out DIR [--format ...] [--skip-table1]
+    [--no-progress]``: mutated options and output folders, a stale report in
+    the folder, and disk-full errors injected at random file writes; a
+    failing run must leave no index.html/manifest.json behind."""
+    r = random.Random(seed)
+    _DiskFull.r = random.Random(seed + 1)
+    problems = []
+    prog = Progress("reproduce", n)
+    with _in_tempdir() as tmp, _fast_reproduce():
+        keep = _setup_traces(tmp, r)
+        for i in range(1, n + 1):
+            opts = [["--out", REPRO_OPTIONS["--out"](r)]]
+            if r.random() < 0.3:
+                opts.append(["--format", REPRO_OPTIONS["--format"](r)])
+            for flag in ("--skip-table1", "--no-progress"):
+                if r.random() < 0.3:
+                    opts.append([flag])
+            opts = _mutate_opts(r, opts, REPRO_OPTIONS)
+            argv = ["reproduce"]
+            for o in opts:
+                argv.append(o[0])
+                if len(o) > 1:
+                    argv += o[1].split(" ") if o[0] == "--format" else o[1:]
+            argv = [a for a in argv if a != "--verbose"]
+            outs = [argv[j + 1] for j in range(1, len(argv) - 1) if argv[j] == "--out"]
+            out = outs[-1] if outs else None          # argparse keeps the last
+            stale = False
+            if out and r.random() < 0.3 and "\x00" not in out:
+                try:                       # an earlier, complete report in the folder
+                    os.makedirs(out, exist_ok=True)
+                    with open(os.path.join(out, "index.html"), "w") as fh:
+                        fh.write("<html>an earlier report</html>")
+                    stale = True
+                except (OSError, ValueError):
+                    pass
+            _DiskFull.p = 0.2 if r.random() < 0.3 else 0.0
+            before = snapshot(tmp)
+            code, sout, serr = run_main(argv)
+            _DiskFull.p = 0.0
+            after = snapshot(tmp)
+            p = check_cli(argv, code, sout, serr)
+            if p is None:
+                parts = [f for f in after if f.endswith(".part")]
+                if parts:
+                    p = f"temporary file(s) left behind: {parts[:3]}"
+            if p is None and code != 0 and out and "\x00" not in out:
+                p = _check_no_report(tmp, out, before, after, stale)
+            if p is None and code == 0:
+                f = os.path.join(out, "index.html") if out else None
+                if not (f and os.path.isfile(f) and "earlier report" not in open(f).read()):
+                    p = "successful run wrote no new index.html"
+            if p:
+                problems.append((argv[1:], p))
+            _clean(tmp, set(keep))
+            prog(i, problems, problems[-1] if p else None)
+    return problems
+
+
+def _check_no_report(tmp, out, before, after, stale):
+    """After a failing run: no index.html/manifest.json in ``out``, unless the
+    run did not touch the folder at all and the one there is the earlier,
+    complete report."""
+    try:
+        rel = os.path.relpath(os.path.abspath(out), tmp)
+    except ValueError:
+        return None
+    if rel.startswith(".."):
+        return None                           # outside the temporary folder
+    inside = (lambda f: rel == "." or f == rel or f.startswith(rel + os.sep))
+    touched = any(before.get(f) != after.get(f) for f in set(before) | set(after)
+                  if inside(f))
+    for marker in ("index.html", "manifest.json"):
+        f = os.path.join(out, marker)
+        if os.path.isfile(f) and (touched or not stale or marker != "index.html"):
+            return f"failing run left {f!r} (looks like a complete report)"
+    return None
+
+
+ENTRIES = {"units": fuzz_units, "simulate": fuzz_simulate, "trace": fuzz_trace,
+           "analyze": fuzz_analyze, "fit": fuzz_fit, "reproduce": fuzz_reproduce}
 
 
 def main(argv=None):
@@ -352,20 +682,24 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", help="write a summary here")
+    ap.add_argument("--progress", type=float, default=60.0, metavar="SECONDS",
+                    help="report progress on stderr every SECONDS (0: never)")
     a = ap.parse_args(argv)
+    Progress.every = a.progress
     summary = {}
     for name in (ENTRIES if a.entry == "all" else [a.entry]):
         t0 = time.perf_counter()
         probs = ENTRIES[name](a.n, a.seed)
         dt = time.perf_counter() - t0
-        summary[name] = dict(inputs=a.n, problems=len(probs), seconds=round(dt, 1),
+        summary[name] = dict(inputs=a.n, seed=a.seed, problems=len(probs), seconds=round(dt, 1),
                              examples=[repr(p)[:300] for p in probs[:10]])
-        print(f"{name:9s} {a.n} inputs in {dt:.0f} s: {len(probs)} problems", flush=True)
+        print(f"{name:9s} {a.n} inputs (seed {a.seed}) in {dt:.0f} s: {len(probs)} problems",
+              flush=True)
         for p in probs[:10]:
             print("   ", repr(p)[:300])
-    if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(summary, fh, indent=1)
+        if a.json:
+            with open(a.json, "w") as fh:
+                json.dump(summary, fh, indent=1)
     return 0 if all(v["problems"] == 0 for v in summary.values()) else 1
 
 

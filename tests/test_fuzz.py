@@ -18,8 +18,14 @@ fuzz = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(fuzz)
 
 
-@pytest.mark.parametrize("entry,n", [("units", 3000), ("simulate", 300)])
+@pytest.mark.parametrize("entry,n", [("units", 3000), ("simulate", 300), ("analyze", 200),
+                                     ("fit", 40), ("reproduce", 120)])
 def test_fuzz_slice_finds_nothing(entry, n):
+    if entry in ("analyze", "fit") and "analyze" not in cli.build_parser().format_help():
+        pytest.skip("the analyze command is not installed")
+    if entry == "reproduce":
+        pytest.importorskip("matplotlib")
+    fuzz.Progress.every = 0
     problems = fuzz.ENTRIES[entry](n, seed=20261214)
     assert not problems, problems[:5]
 

@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import re
 import sys
 import traceback
@@ -46,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import __version__
+from ._files import PendingOutputs, check_output_path
 from .impact import STANDARD_GRAVITY, impact
 from .models import KelvinVoigt, Maxwell, Prony, StandardSolid
 
@@ -321,16 +323,17 @@ def _add_verbose(group):
 
 
 def _image_file(text):
-    suffix = text.rsplit(".", 1)[-1].lower() if "." in text else ""
-    if suffix not in ("png", "svg"):
-        raise argparse.ArgumentTypeError(f"FILE must end in .png or .svg, got {text!r}")
-    return text
+    try:
+        return check_output_path(text, "--plot", suffixes=(".png", ".svg"))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--plot: ")) from None
 
 
 def _csv_file(text):
-    if not text.strip():
-        raise argparse.ArgumentTypeError("FILE must not be empty")
-    return text
+    try:
+        return check_output_path(text, "--csv")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--csv: ")) from None
 
 
 def _count(text):
@@ -470,6 +473,10 @@ def _add_reproduce(subparsers):
 
 def _cmd_reproduce(args, stdout):
     from pathlib import Path
+    if not args.out.strip():
+        raise ValueError("--out: the folder name is empty")
+    if "\x00" in args.out:
+        raise ValueError(f"--out: the folder name {args.out!r} contains a NUL byte")
     try:
         from .reproduce import reproduce
         res = reproduce(args.out, progress=None if args.no_progress else "auto",
@@ -478,6 +485,10 @@ def _cmd_reproduce(args, stdout):
         raise _MissingDependency(exc) from exc
     except OSError as exc:
         raise ValueError(f"--out: cannot write {args.out!r}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        msg = str(exc)
+        raise ValueError("--out" + msg[len("out_dir"):] if msg.startswith("out_dir") else msg) \
+            from None
     n_csv = sum(len(f["csv"]) for f in res.figures) + 1
     print(f"{PROG} reproduce: {len(res.figures)} figures, {n_csv} CSV files and the errata "
           f"table in {res.seconds:.1f} s; open the report in a browser:", file=sys.stderr)
@@ -682,15 +693,17 @@ def _json_value(v):
     return v
 
 
-def _write_history(res, args):
-    """--csv and --plot: the time history over the contact."""
+def _write_history(res, args, outputs):
+    """--csv and --plot: the time history over the contact, written to
+    temporaries of ``outputs`` (renamed into place when the command succeeds)."""
     from . import plotting
     t = plotting.time_grid(res, args.points)
     h = plotting.history(res, t)
+    done = []
     if args.csv:
         import csv
         try:
-            with open(args.csv, "w", newline="") as fh:
+            with outputs.open(args.csv, "--csv", newline="") as fh:
                 w = csv.writer(fh)
                 w.writerow(["t_s", "x_m", "v_m_per_s", "F_N"])
                 for row in zip(h["t"], h["x"], h["v"], h["F"]):
@@ -698,8 +711,7 @@ def _write_history(res, args):
         except OSError as exc:
             raise ValueError(f"--csv: cannot write {args.csv!r}: {exc.strerror or exc}") \
                 from None
-        print(f"{PROG}: wrote {args.csv} ({t.size} rows: t_s, x_m, v_m_per_s, F_N)",
-              file=sys.stderr)
+        done.append(f"{PROG}: wrote {args.csv} ({t.size} rows: t_s, x_m, v_m_per_s, F_N)")
     if args.plot:
         try:
             from matplotlib.figure import Figure
@@ -716,24 +728,34 @@ def _write_history(res, args):
                      f"F_M = {_num(float(res.max_force))} N", fontsize="medium")
         for ax in axes:
             ax.grid(alpha=0.3)
+        fmt = args.plot.rsplit(".", 1)[-1].lower()
         try:
-            fig.savefig(args.plot, dpi=120)
+            fig.savefig(outputs.path(args.plot, "--plot"), format=fmt, dpi=120)
         except OSError as exc:
             raise ValueError(f"--plot: cannot write {args.plot!r}: {exc.strerror or exc}") \
                 from None
-        print(f"{PROG}: wrote {args.plot} (time history)", file=sys.stderr)
+        done.append(f"{PROG}: wrote {args.plot} (time history)")
+    return done
 
 
 def _cmd_simulate(args, stdout):
     res, inputs, g_note = _run_simulate(args)
-    if args.csv or args.plot:
-        _write_history(res, args)
-    if args.json:
-        obj = res.to_dict()
-        obj["inputs"] = inputs
-        print(json.dumps(_json_value(obj), indent=2, allow_nan=False), file=stdout)
-    else:
-        print(_table(res, inputs, g_note, args.spec), file=stdout)
+    if args.csv and args.plot and os.path.abspath(args.csv) == os.path.abspath(args.plot):
+        raise ValueError(f"--csv and --plot name the same file {args.csv!r}")
+    done = []
+    # both files or neither: written to temporaries, renamed into place at the end
+    with PendingOutputs() as outputs:
+        if args.csv or args.plot:
+            done = _write_history(res, args, outputs)
+        if args.json:
+            obj = res.to_dict()
+            obj["inputs"] = inputs
+            text = json.dumps(_json_value(obj), indent=2, allow_nan=False)
+        else:
+            text = _table(res, inputs, g_note, args.spec)
+    for line in done:
+        print(line, file=sys.stderr)
+    print(text, file=stdout)
     return 0
 
 

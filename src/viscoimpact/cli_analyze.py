@@ -24,6 +24,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 import traceback
 
@@ -358,24 +359,43 @@ def _analysis_table(a, path):
 
 
 def _write_csv(path, a):
+    """The contact histories to ``path``: a temporary renamed into place when
+    complete (a failure leaves no file behind)."""
+    from ._files import atomic_open
     cols = a.history_columns()
     units = {"t": "s", "force": "N", "acceleration": "m/s^2", "velocity": "m/s",
              "displacement": "m", "stress": "Pa", "strain": "-"}
     try:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with atomic_open(path, "--csv", "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow([f"{k}_{units[k]}".replace("/", "_").replace("^", "") for k in cols])
             for row in zip(*cols.values()):
                 w.writerow([repr(float(x)) for x in row])
     except OSError as exc:
-        raise ValueError(f"cannot write {path}: {exc.strerror or exc}") from None
+        raise ValueError(f"--csv: cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def _check_csv_output(args):
+    """--csv: a valid file name that is not the input trace (checked before
+    the analysis)."""
+    from ._files import check_output_path
+    check_output_path(args.csv, "--csv")
+    try:
+        same = os.path.exists(args.file) and os.path.samefile(args.csv, args.file)
+    except (OSError, ValueError):
+        same = False
+    if same or os.path.abspath(args.csv) == os.path.abspath(args.file):
+        raise ValueError(f"--csv: {args.csv!r} is the input trace; give another file name "
+                         f"(it would be overwritten)")
 
 
 def _cmd_analyze(args, stdout):
+    if args.csv is not None:
+        _check_csv_output(args)
     spec = _specimen(args)
     a = _analyze_file(args.file, args, v0=args.v0, h0=args.h0, specimen=spec,
                       sigma_ref=args.sigma_ref, smooth=args.smooth)
-    if args.csv:
+    if args.csv is not None:
         _write_csv(args.csv, a)
     if args.json:
         obj = a.to_dict()
@@ -407,6 +427,11 @@ def _per_file(values, n, name):
 def _cmd_fit(args, stdout):
     from .identify import fit, linearity_test
     n = len(args.files)
+    if args.linearity and n < 2:
+        raise ValueError("--linearity needs at least two files (one per drop height)")
+    if args.linearity:
+        from ._validate import as_param
+        as_param(args.alpha, "alpha", upper=1.0)      # the test's own range check, early
     v0s = _per_file(args.v0, n, "v0")
     h0s = _per_file(args.h0, n, "h0")
     analyses = [_analyze_file(f, args, v0=v, h0=h) for f, v, h in zip(args.files, v0s, h0s)]
@@ -414,8 +439,6 @@ def _cmd_fit(args, stdout):
     res = fit(args.model, analyses, **opts)
     lt = None
     if args.linearity:
-        if n < 2:
-            raise ValueError("--linearity needs at least two files")
         lt = linearity_test(analyses, args.model, alpha=args.alpha, **opts)
     if args.json:
         obj = {"fit": res.to_dict(), "files": list(args.files)}

@@ -42,6 +42,7 @@ import csv
 import html
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -51,6 +52,7 @@ from typing import Callable
 import numpy as np
 
 from . import __version__, asymptotics, drop_weight, exact, standard_solid
+from ._files import PendingOutputs, atomic_open
 from .impact import STANDARD_GRAVITY, impact
 from .models import KelvinVoigt, Maxwell, StandardSolid
 from .plastic import kelvin_voigt_critical_eps0, maxwell_critical_eps0
@@ -858,7 +860,7 @@ def _fmt(v):
 def _write_csv(path, columns):
     keys = list(columns)
     n = len(columns[keys[0]]) if keys else 0
-    with open(path, "w", newline="") as fh:
+    with atomic_open(path, "out_dir", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(keys)
         cols = [np.asarray(columns[k], dtype=float) for k in keys]
@@ -868,7 +870,7 @@ def _write_csv(path, columns):
 
 def _write_rows_csv(path, rows):
     keys = list(rows[0])
-    with open(path, "w", newline="") as fh:
+    with atomic_open(path, "out_dir", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(keys)
         for r in rows:
@@ -883,7 +885,9 @@ def _render(spec, out_dir, formats):
     for i, ext in enumerate(formats):
         p = out_dir / f"{spec.name}.{ext}"
         kw = {"dpi": 110} if ext == "png" else {}
-        fig.savefig(p, format=ext, metadata={"Date": None} if ext == "svg" else None, **kw)
+        with PendingOutputs() as po:          # complete or absent
+            fig.savefig(po.path(p, "out_dir"), format=ext,
+                        metadata={"Date": None} if ext == "svg" else None, **kw)
         files.append(p.name)
         if i == 0:
             # the layout is settled by the first save: keep it (half the drawing time)
@@ -956,6 +960,10 @@ def reproduce(out_dir, progress=None, *, formats=("png", "svg"), table1=True):
     ----------
     out_dir : str or Path
         Output folder (created if needed; files of the same names are replaced).
+        Every file is written to a temporary and renamed into place when
+        complete; ``index.html`` (and ``manifest.json``) of an earlier run are
+        removed first and written last, so a run that fails part way leaves
+        no report that looks complete.
     progress : None, False, True, "auto" or callable
         ``None``/``False``: silent.  ``"auto"``: a progress bar on stderr
         (tqdm if installed) only when stderr is a terminal.  ``True``: always
@@ -988,8 +996,17 @@ def reproduce(out_dir, progress=None, *, formats=("png", "svg"), table1=True):
     except ImportError as exc:
         raise ImportError("reproduce needs matplotlib, which is not installed; install the "
                           "plot extra: pip install 'viscoimpact[plot]'") from exc
+    text = os.fspath(out_dir)
+    if not str(text).strip() or "\x00" in str(text):
+        raise ValueError(f"out_dir must name a folder, got {text!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    # index.html (and manifest.json) mark a complete report: a stale one from an
+    # earlier run goes first, the new one is written last, so a run that fails
+    # part way leaves no report that looks complete
+    for stale in ("index.html", "manifest.json"):
+        if (out / stale).is_file() or (out / stale).is_symlink():
+            (out / stale).unlink()
     builders = list(_BUILDERS)
     prog = _Progress(progress, len(builders) + 3)
     pending = _start_table1() if table1 else None   # the slow fits run beside the drawing
@@ -1022,9 +1039,21 @@ def reproduce(out_dir, progress=None, *, formats=("png", "svg"), table1=True):
             "skipped": [{"figure": a, "reason": b} for a, b in skipped],
             "seconds": round(seconds, 2),
         }
-        (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
         index = out / "index.html"
-        index.write_text(_html(figures, rows, skipped, seconds), encoding="utf-8")
+        po = PendingOutputs()                 # the two markers of a complete report
+        try:
+            with po.open(out / "manifest.json", "out_dir") as fh:
+                fh.write(json.dumps(manifest, indent=2))
+            with po.open(index, "out_dir", encoding="utf-8") as fh:
+                fh.write(_html(figures, rows, skipped, seconds))
+            po.commit()                       # manifest first, index.html last
+        except BaseException:
+            po.discard()
+            for marker in (out / "manifest.json", index):
+                if not marker.is_file():
+                    break
+                marker.unlink()
+            raise
         prog.step("index.html")
     finally:
         prog.close()
