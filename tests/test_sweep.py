@@ -131,6 +131,33 @@ def test_out_dir_files_equal_in_memory(tmp_path):
         on_disk = np.load(tmp_path / f"{k}.npy")
         assert _same(on_disk, ref[k])
     assert r["rebound"].dtype == bool
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{k}.npy" for k in OUTPUTS)
+
+
+def test_out_dir_failed_sweep_leaves_no_result(tmp_path, monkeypatch):
+    """A sweep that fails part way used to leave full-size .npy files, zeros
+    where it had not reached, that looked like a complete result (issue 8)."""
+    vi.sweep(vi.KelvinVoigt, grid=KV_GRID, fixed=dict(m=0.1), chunk_size=50, out=tmp_path)
+    import importlib
+    sw = importlib.import_module("viscoimpact.sweep")    # (vi.sweep is the function)
+    real, calls = sw._evaluate_into, []
+
+    def failing(*a):
+        calls.append(1)
+        if len(calls) == 3:
+            raise MemoryError("the machine ran out of memory")
+        return real(*a)
+    monkeypatch.setattr(sw, "_evaluate_into", failing)
+    with pytest.raises(MemoryError):
+        vi.sweep(vi.KelvinVoigt, grid=KV_GRID, fixed=dict(m=0.1), chunk_size=50, out=tmp_path)
+    assert len(calls) == 3
+    assert list(tmp_path.iterdir()) == []        # neither the new nor the stale outputs
+
+
+def test_out_dir_that_cannot_be_created(tmp_path):
+    (tmp_path / "f").write_text("a file")
+    with pytest.raises(ValueError, match="out: cannot"):
+        vi.sweep(vi.KelvinVoigt, grid=KV_GRID, fixed=dict(m=0.1), out=tmp_path / "f" / "x")
 
 
 def test_labels_xarray_for_grids_pandas_for_samples():

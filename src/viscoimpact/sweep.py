@@ -355,6 +355,10 @@ def sweep(model, grid=None, samples=None, *, fixed=None, separation="force",
         Directory: every output is written, chunk by chunk, to
         ``DIR/<name>.npy`` and returned as a memory map of that file, so the
         sweep holds only one chunk (per worker) in memory whatever its size.
+        The files are written as ``DIR/.<name>.npy.part`` and renamed when
+        the sweep is complete; a sweep that fails (or is interrupted) removes
+        them, and earlier outputs of the same names, so no partial result is
+        left that looks complete.
         With a dask cluster the directory must be visible to the workers.
     progress : bool, optional
         Show a tqdm progress bar (default: only when stderr is a terminal).
@@ -421,18 +425,14 @@ def sweep(model, grid=None, samples=None, *, fixed=None, separation="force",
 
     files = None
     if out is not None:
-        os.makedirs(out, exist_ok=True)
-        files = {}
-        for k in OUTPUTS:
-            dtype = "bool" if k == "rebound" else "float64"
-            path = os.path.abspath(os.path.join(out, f"{k}.npy"))
-            files[k] = (path, _npy_create(path, oshape, dtype), dtype)
+        files = _npy_outputs(out, oshape)
 
     if engine == "dask" and client is None and files is None:
         outputs = _dask_lazy(task, bounds, oshape)
         return SweepResult(inputs, fixed, outputs, kind, dims)
 
     bar = _progress(N, progress)
+    done = False
     try:
         if files is None:
             flat = {k: np.empty(N, dtype=bool if k == "rebound" else float) for k in OUTPUTS}
@@ -467,14 +467,59 @@ def sweep(model, grid=None, samples=None, *, fixed=None, separation="force",
                 store(s, e, buf)
                 if bar is not None:
                     bar.update(e - s)
+        done = True
     finally:
         if bar is not None:
             bar.close()
+        if files is not None and not done:
+            for path, _, _ in files.values():       # no partial result left behind
+                _remove(path)
     if files is None:
         outputs = {k: v.reshape(oshape) for k, v in flat.items()}
     else:
-        outputs = {k: np.load(files[k][0], mmap_mode="r+") for k in OUTPUTS}
+        for k in OUTPUTS:                           # complete: into place
+            os.replace(files[k][0], _final_npy(files[k][0]))
+        outputs = {k: np.load(_final_npy(files[k][0]), mmap_mode="r+") for k in OUTPUTS}
     return SweepResult(inputs, fixed, outputs, kind, dims)
+
+
+def _npy_outputs(out, oshape):
+    """Create the ``.npy`` files of ``out=DIR`` as ``DIR/.<name>.npy.part``;
+    they are renamed to ``DIR/<name>.npy`` when the sweep is complete, and
+    removed if it fails.  Outputs of an earlier sweep in ``DIR`` are removed
+    first, so a failed sweep leaves nothing that looks like its result."""
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out: cannot create the folder {os.fspath(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    files = {}
+    try:
+        for k in OUTPUTS:
+            dtype = "bool" if k == "rebound" else "float64"
+            final = os.path.abspath(os.path.join(out, f"{k}.npy"))
+            if os.path.isfile(final):
+                os.remove(final)
+            path = os.path.join(os.path.dirname(final), f".{k}.npy.part")
+            files[k] = (path, _npy_create(path, oshape, dtype), dtype)
+    except OSError as exc:
+        for path, _, _ in files.values():
+            _remove(path)
+        raise ValueError(f"out: cannot write in {os.fspath(out)!r}: {exc.strerror or exc}") \
+            from None
+    return files
+
+
+def _final_npy(part):
+    folder, name = os.path.split(part)
+    return os.path.join(folder, name[1:].removesuffix(".part"))
+
+
+def _remove(path):
+    try:
+        os.remove(path)
+    except OSError:
+        pass
 
 
 def _pool_run(task, bounds, workers, store, bar):
