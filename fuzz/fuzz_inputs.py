@@ -2,26 +2,43 @@
 
 Entry points:
 
-* ``units``    -- the quantity parser behind every physical CLI option
-                  (``viscoimpact.cli._quantity``): random and mutated unit strings;
-* ``simulate`` -- ``viscoimpact simulate ...`` through ``cli.main(argv)``: valid
-                  command lines mutated option by option (values, units,
-                  missing/duplicated/unknown options, output files);
-* ``trace``    -- ``viscoimpact analyze FILE.csv ...``: random and mutated trace
-                  CSV files (missing columns, NaN, non-monotonic time, garbage).
+* ``units``     -- the quantity parser behind every physical CLI option
+                   (``viscoimpact.cli._quantity``): random and mutated unit strings;
+* ``simulate``  -- ``viscoimpact simulate ...`` through ``cli.main(argv)``: valid
+                   command lines mutated option by option (values, units,
+                   missing/duplicated/unknown options, output files);
+* ``trace``     -- ``viscoimpact analyze FILE.csv ...``: random and mutated trace
+                   CSV files (missing columns, NaN, non-monotonic time, garbage);
+* ``analyze``   -- every option of ``analyze`` (columns, units, polarity,
+                   detection levels, specimen, ``--csv`` output paths incl.
+                   the input file, folders, devices, missing folders) on valid
+                   force and acceleration traces, now and then a mutated one;
+* ``fit``       -- ``viscoimpact fit FILE... ``: models, velocities/heights per
+                   file, ``--fit-on``, ``--linearity``, ``--alpha`` and the
+                   trace options, on valid and mutated traces (real fits);
+* ``reproduce`` -- ``viscoimpact reproduce``: ``--out`` folders (new, nested,
+                   a file, unwritable, empty, NUL, too long), ``--format``,
+                   flags; a stale report in the folder; disk-full errors
+                   injected at random file writes.  The figure computations
+                   are replaced by one tiny figure (a real run takes ~30 s);
+                   option parsing, folder handling, every file write and the
+                   report are the real code.
 
-For each input the harness checks the contract of the issue: the exit status
+For each input the harness checks the contract of issue 8: the exit status
 is 0 or 2 (1 = "internal error" is a finding); on 2, stderr is exactly one
 line ``viscoimpact: error: ...``; nothing ever prints a traceback; JSON output
-parses and has no NaN; an output file requested by a failing command is not
-left behind.
+parses and has no NaN; a failing command creates or changes no file in its
+folder; no temporary (``*.part``) is ever left; a failing ``reproduce``
+leaves no ``index.html``/``manifest.json`` (the marks of a complete report).
 
 Usage::
 
     python3 fuzz/fuzz_inputs.py --entry all --n 100000 --seed 1
 
-The CI suite runs a seeded slice of a few hundred inputs per entry point
-(``tests/test_fuzz.py``).
+Progress goes to stderr every minute (``--progress SECONDS``), each problem
+as it is found.  The CI suite runs a seeded slice of a few hundred inputs per
+entry point (``tests/test_fuzz.py``).  Run it from a scratch folder: the
+harness works in a temporary folder of its own.
 """
 
 from __future__ import annotations
@@ -33,6 +50,7 @@ import json
 import math
 import os
 import random
+import signal
 import sys
 import tempfile
 import time
@@ -80,16 +98,38 @@ def _cached_parser():
 _build_parser = cli.build_parser
 
 
+class Hang(BaseException):
+    """One input ran longer than ``HANG_SECONDS`` (a BaseException, so that no
+    ``except Exception`` of the code under test swallows it)."""
+
+
+#: an input that runs longer than this is reported as a hang (0: no watchdog)
+HANG_SECONDS = 60
+
+
+def _alarm(signum, frame):
+    raise Hang()
+
+
 def run_main(argv):
     out, err = io.StringIO(), io.StringIO()
     cli.build_parser = _cached_parser          # only for the duration of this call
+    watchdog = HANG_SECONDS and hasattr(signal, "SIGALRM")
+    if watchdog:
+        previous = signal.signal(signal.SIGALRM, _alarm)
+        signal.alarm(HANG_SECONDS)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:
                 code = cli.main(argv)
             except SystemExit as exc:  # pragma: no cover - main must not exit
                 code = ("SystemExit", exc.code)
+            except Hang:
+                code = ("hang", f"no result after {HANG_SECONDS} s")
     finally:
+        if watchdog:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, previous)
         cli.build_parser = _build_parser
     return code, out.getvalue(), err.getvalue()
 

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 import viscoimpact as vi
@@ -54,3 +55,18 @@ def test_energy_of_a_lightly_damped_plastic_impact():
     r = vi.impact(vi.StandardSolid(1000.0, 875.0, 0.177828), 1.0, 0.109375, g=9.81)
     assert not r.rebound
     assert abs(r.energy.residual) <= 1e-9
+
+
+def test_nonlinear_case_with_far_apart_time_scales_is_an_error_not_a_hang():
+    """Found by the fit entry of the fuzzer (input 1177 of seed 11): a fit of
+    power-law-damped with a mismatched mass wandered to K ~ 5e-16 N/m^n under
+    C ~ 1e8; the integration of that impact ran for hours.  A bounded amount of
+    work now ends in a RuntimeError that says why."""
+    from viscoimpact import nonlinear as NL
+    mdl = NL.PowerLawDamped(4.970704166833726e-16, 98246660.36768271, 0.9920519340773554,
+                            0.9706097669804161)
+    with pytest.raises(RuntimeError, match="outside the supported domain"):
+        vi.impact(mdl, 1.0, 1.0, g=9.80665)    # (before: no return for hours)
+    # a normal case of the same family is far from the bound
+    r = vi.impact(NL.PowerLawDamped(1e7, 1e3, 1.5, 0.25), 0.1, 1.0, g=9.81)
+    assert r.rebound and 0 < r.restitution < 1

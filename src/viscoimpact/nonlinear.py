@@ -122,6 +122,9 @@ SERIES_EPS = 1e-7
 SETTLE_TOL = 1e-7
 #: the safety horizon (an error, never a verdict) in slowest time scales
 HORIZON = 1e4
+#: work bound of one integration (typical impacts need 1e3 ... 1e4): beyond it
+#: the case is reported as outside the domain (RuntimeError), never a hang
+MAX_RHS_EVALS = 300_000
 #: the same for a QLV layer without equilibrium modulus under gravity
 HORIZON_FLUID = 1e2
 #: smallest restitution a separation must have to count as resolved
@@ -1169,11 +1172,29 @@ class NonlinearImpactSolution:
         return np.stack([c.history(t[i], which) for i, c in enumerate(self.cases)])
 
 
+class _WorkExceeded(Exception):
+    pass
+
+
 def _run(system, method, t_span, y0, events, rtol=RTOL):
     kw = {} if method == "DOP853" else {"jac": system.jac}
-    sol = solve_ivp(system.rhs, t_span, y0, method=method, rtol=rtol,
-                    atol=ATOL_SCALE * system.scale * (rtol / RTOL), dense_output=True,
-                    events=events, **kw)
+    calls = [0]
+
+    def rhs(t, y):
+        calls[0] += 1
+        if calls[0] > MAX_RHS_EVALS:
+            raise _WorkExceeded
+        return system.rhs(t, y)
+    try:
+        sol = solve_ivp(rhs, t_span, y0, method=method, rtol=rtol,
+                        atol=ATOL_SCALE * system.scale * (rtol / RTOL), dense_output=True,
+                        events=events, **kw)
+    except _WorkExceeded:
+        raise RuntimeError(
+            f"the contact neither ended nor settled within {MAX_RHS_EVALS} evaluations of "
+            f"the equations of motion ({method}); the time scales of this case are too far "
+            f"apart (e.g. a nearly vanishing stiffness under a large damping), outside the "
+            f"supported domain") from None
     if sol.status == -1:
         raise RuntimeError(f"solve_ivp ({method}) failed: {sol.message}")
     return sol
