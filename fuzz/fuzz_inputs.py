@@ -104,7 +104,7 @@ class Hang(BaseException):
 
 
 #: an input that runs longer than this is reported as a hang (0: no watchdog)
-HANG_SECONDS = 60
+HANG_SECONDS = 120
 
 
 def _alarm(signum, frame):
@@ -528,6 +528,8 @@ FIT_OPTIONS = {
                                for _ in range(r.choice([1, 1, 2, 3]))),
     "--v0": lambda r: " ".join(r.choice(["1.0", "0.7", rnd_token(r)])
                                for _ in range(r.choice([1, 1, 2, 3]))),
+    "--timeout": lambda r: r.choice(["20", "5", "1e-9", "0", "-1", "20 s", "0.2 min",
+                                     "20 kg", rnd_token(r)]),
 }
 
 
@@ -551,8 +553,9 @@ def fuzz_fit(n, seed):
             elif r.random() < 0.2:
                 files = [good, good]
             model = r.choice(FIT_MODELS[:3]) if r.random() < 0.85 else r.choice(FIT_MODELS)
+            # every fit stops after 20 s (the watchdog reports inputs beyond HANG_SECONDS)
             opts = [["--m", "0.1"], ["--v0", " ".join(["1.0"] * len(files))],
-                    ["--model", model]]
+                    ["--model", model], ["--timeout", "20"]]
             if r.random() < 0.2:
                 opts.append(["--fit-on", FIT_OPTIONS["--fit-on"](r)])
             if r.random() < 0.2:

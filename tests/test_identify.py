@@ -363,3 +363,41 @@ def test_cli_fit_with_linearity(tmp_path, capsys):
     assert main(["fit", *paths, "--m", "0.1", "--h0", "0.025", "0.05", "0.1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "one --h0 per file" in err
+
+
+# --- the timeout (found by the fit entry of fuzz/fuzz_inputs.py) -----------------
+def _one_trace():
+    from viscoimpact import experiment
+    t = np.arange(-200, 600) / 50e3
+    tc = 6e-4
+    F = np.where((t > 0) & (t < tc), 400 * np.sin(np.pi * np.clip(t, 0, tc) / tc), 0.0)
+    F = F + np.random.default_rng(1).normal(0, 1, t.size)
+    return experiment.analyze_trace(t, F, "force", 0.1, v0=1.0), t, F
+
+
+@pytest.mark.parametrize("backend", ["scipy", "lmfit"])
+def test_fit_timeout_returns_the_start_and_says_so(backend):
+    """A timeout shorter than the first evaluation raised the internal
+    _FitStopped (scipy backend: before the optimiser started; lmfit backend:
+    through lmfit.minimize)."""
+    if backend == "lmfit":
+        pytest.importorskip("lmfit")
+    from viscoimpact import identify
+    a, _, _ = _one_trace()
+    r = identify.fit("kelvin-voigt", [a], backend=backend, timeout=1e-9)
+    assert not r.success and "timeout" in r.message
+    assert all(np.isfinite(v) for v in r.params.values())
+    full = identify.fit("kelvin-voigt", [a], backend=backend)
+    assert full.success and full.chisqr < r.chisqr
+
+
+def test_cli_fit_timeout(tmp_path, capsys):
+    from viscoimpact import cli
+    _, t, F = _one_trace()
+    f = tmp_path / "tr.csv"
+    np.savetxt(f, np.c_[t, F], delimiter=",", header="t,F", comments="")
+    assert cli.main(["fit", str(f), "--m", "0.1", "--v0", "1", "--timeout", "1e-9 s"]) == 0
+    assert "stopped after the timeout" in capsys.readouterr().out
+    assert cli.main(["fit", str(f), "--m", "0.1", "--v0", "1", "--timeout", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "timeout" in err

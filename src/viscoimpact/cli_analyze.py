@@ -248,6 +248,9 @@ def add_subcommands(subparsers):
                     help="also test one model for all files against one per file")
     ft.add_argument("--alpha", type=_arg("alpha", "-"), default=0.05, metavar="A",
                     help="significance level of the linearity test (default 0.05)")
+    ft.add_argument("--timeout", type=_arg("timeout", "s"), default=600.0, metavar="S",
+                    help="stop each least-squares fit after S seconds with the best "
+                         "parameters so far, and say so (default 600 s)")
     o = ft.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     o.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS,
@@ -435,7 +438,7 @@ def _cmd_fit(args, stdout):
     v0s = _per_file(args.v0, n, "v0")
     h0s = _per_file(args.h0, n, "h0")
     analyses = [_analyze_file(f, args, v0=v, h0=h) for f, v, h in zip(args.files, v0s, h0s)]
-    opts = dict(fit_on=args.fit_on, separation=args.separation)
+    opts = dict(fit_on=args.fit_on, separation=args.separation, timeout=args.timeout)
     res = fit(args.model, analyses, **opts)
     lt = None
     if args.linearity:

@@ -1074,7 +1074,9 @@ class _Engine:
         return J
 
     def run(self, max_nfev=None, ftol=1e-10, xtol=1e-10, gtol=1e-10):
+        timeout, self.timeout = self.timeout, None      # the start is always evaluated
         r0 = self.fun(self.u0)
+        self.timeout = timeout
         if np.all(r0 == 1e8):
             raise ValueError("the model cannot be evaluated at the starting values "
                              f"{self.natural(self.u0)}: give other params= or bounds=")
@@ -1625,8 +1627,18 @@ def _run_lmfit(fam, eng, common, max_nfev, cls=FitResult, **extra):
         return eng.fun(u)
 
     kws = {"max_nfev": max_nfev} if max_nfev else {}
-    mres = lmfit.minimize(resid, pars, method="leastsq", scale_covar=common["scale_covar"],
-                          **kws)
+    try:
+        mres = lmfit.minimize(resid, pars, method="leastsq",
+                              scale_covar=common["scale_covar"], **kws)
+    except _FitStopped:                  # the timeout: the best parameters so far
+        eng.timeout = None
+        u = eng.best[1] if eng.best[1] is not None else eng.u0
+        r, J = eng.fun(u), eng.jac(u)
+        res = _finish(fam, eng, u, r, J, "stopped after the timeout", False, None, True,
+                      method="lmfit.minimize (leastsq)", cls=cls, **common, **extra)
+        res.lmfit_result = None
+        return res
+    eng.timeout = None
     u = np.clip(np.array([mres.params[f"u_{_lmfit_name(s.name)}"].value for s in eng.var]),
                 eng.lb, eng.ub)
     r = eng.fun(u)
