@@ -51,6 +51,18 @@ def test_committed_file_has_the_permissions_open_would_give(tmp_path):
         stat.S_IMODE(os.stat(plain).st_mode)
 
 
+def test_a_symlink_is_written_through(tmp_path):
+    (tmp_path / "data").mkdir()
+    target = tmp_path / "data" / "h.csv"
+    target.write_text("old\n")
+    link = tmp_path / "h.csv"
+    link.symlink_to(target)
+    with _files.atomic_open(link, "--csv") as fh:
+        fh.write("new\n")
+    assert link.is_symlink() and target.read_text() == "new\n"
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["h.csv"]
+
+
 def test_a_device_is_written_directly_not_replaced(tmp_path):
     with _files.atomic_open(os.devnull, "--csv") as fh:
         fh.write("discarded\n")

@@ -87,6 +87,8 @@ class PendingOutputs:
     def path(self, final, option="output"):
         """A temporary path beside ``final`` that is renamed to it on commit."""
         final = os.fspath(final)
+        if os.path.islink(final):
+            final = os.path.realpath(final)     # write through the link, as open() does
         if _special(final):
             # /dev/null, a named pipe, a terminal: written directly (renaming a
             # temporary onto a device would replace the device node)
