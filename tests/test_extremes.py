@@ -96,3 +96,41 @@ def test_out_of_range_time_scale_is_a_clear_error():
         vi.impact(vi.StandardSolid(1e5, 5e4, 1e-200), 0.1, 1.0)
     with pytest.raises(ValueError, match="supported range"):
         vi.impact(vi.KelvinVoigt(1e300, 1.0).to_prony(), 1e-300, 1.0)
+
+
+# --- non-linear contact laws at extreme parameters ----------------------------
+# Hertz: t_c = c_n (m/K)^(1/(n+1)) v0^(-(n-1)/(n+1)) exactly (energy integral),
+# e* = 1; Hunt-Crossley: e* from the phase-plane integral (hunt_crossley_restitution).
+@pytest.mark.parametrize("K", [1e-3, 1.0, 1e6, 1e12])
+@pytest.mark.parametrize("n", [1.0, 1.5, 3.0])
+def test_hertz_extreme_stiffness(K, n):
+    from viscoimpact import nonlinear as nl
+    m, v0 = 0.1, 1.0
+    r = vi.impact(nl.Hertz(K, n), m, v0)
+    tc = nl.hertz_duration_constant(n) * (m / K) ** (1 / (n + 1)) * v0 ** (-(n - 1) / (n + 1))
+    assert bool(r.rebound)
+    assert float(r.duration) == pytest.approx(tc, rel=1e-8)
+    assert float(r.restitution) == pytest.approx(1.0, abs=1e-8)
+    assert float(r.time_of_max_displacement) == pytest.approx(tc / 2, rel=1e-8)
+
+
+@pytest.mark.parametrize("cv0", [1e-8, 1e-4, 1.0, 1e2, 1e4, 1e8])
+@pytest.mark.parametrize("K", [1e-3, 1e12])
+def test_hunt_crossley_extreme_damping(cv0, K):
+    """Every damping from 1e-8 to 1e8 (in units of 1/v0) and both stiffness
+    ends: the restitution of the phase-plane integral, or (where it is below
+    the resolvable 1e-9) a reported plastic impact; never NaN or a hang."""
+    from viscoimpact import nonlinear as nl
+    m, v0 = 0.1, 1.0
+    mdl = nl.HuntCrossley(K, cv0 / v0)
+    e_exact = float(mdl.restitution(v0))
+    r = vi.impact(mdl, m, v0)
+    vals = [float(getattr(r, q)) for q in ("duration", "restitution", "max_force",
+                                            "max_displacement", "time_of_max_force",
+                                            "time_of_max_displacement")]
+    assert not any(math.isnan(v) for v in vals)
+    assert 0.0 <= float(r.restitution) <= 1.0
+    if bool(r.rebound):
+        assert float(r.restitution) == pytest.approx(e_exact, rel=1e-7, abs=1e-9)
+    else:
+        assert e_exact < 1e-6 and float(r.duration) == math.inf
