@@ -131,6 +131,18 @@ def test_hunt_crossley_extreme_damping(cv0, K):
     assert not any(math.isnan(v) for v in vals)
     assert 0.0 <= float(r.restitution) <= 1.0
     if bool(r.rebound):
-        assert float(r.restitution) == pytest.approx(e_exact, rel=1e-7, abs=1e-9)
+        assert float(r.restitution) == pytest.approx(e_exact, rel=1e-8, abs=1e-12)
     else:
         assert e_exact < 1e-6 and float(r.duration) == math.inf
+
+
+@pytest.mark.parametrize("a", [1e-14, 1e-10, 1.5e-8, 1e-6, 1e-4])
+def test_hunt_crossley_restitution_small_damping(a):
+    """e = 1 - 2a/3 + 4a^2/9 + O(a^3) for a = alpha v0 -> 0 (expansion of the
+    phase-plane integral).  The printed form a(1+e) = ln((1+a)/(1-ae)) loses
+    the O(a) terms to cancellation: at a = 1.5e-8 it gave e off by 4.7e-9
+    (found by test_hunt_crossley_extreme_damping); now phi(a) = phi(-ae) with
+    phi(x) = x - log1p(x) by its series."""
+    from viscoimpact import nonlinear as nl
+    e = float(nl.hunt_crossley_restitution(a))
+    assert abs(e - (1 - 2 * a / 3 + 4 * a * a / 9)) <= a ** 3 + 2.3e-16

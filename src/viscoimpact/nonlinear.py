@@ -223,7 +223,10 @@ def hunt_crossley_restitution(alpha_v0):
         av = float(av)
 
         def f(e):
-            return av * (1.0 + e) + math.log1p(-av * e) - math.log1p(av)
+            # = av (1 + e) + log1p(-av e) - log1p(av), written as phi(av) - phi(-av e)
+            # with phi(x) = x - log1p(x): no cancellation of the O(av) terms, so
+            # 1 - e ~ 2 av / 3 keeps full accuracy for small av
+            return _x_minus_log1p(av) - _x_minus_log1p(-av * e)
         # f(0) > 0 > f(e) near the upper bound min(1, 1/av)
         hi = min(1.0, 1.0 / av)
         top = hi * (1.0 - 1e-16) if hi < 1.0 else 1.0
@@ -232,6 +235,18 @@ def hunt_crossley_restitution(alpha_v0):
             continue
         out[idx] = brentq(f, 0.0, top, xtol=1e-17, rtol=1e-15, maxiter=500)
     return out[()]
+
+
+def _x_minus_log1p(x):
+    """x - log(1 + x) for x > -1, accurate to a few ulp also for small |x|
+    (series x^2/2 - x^3/3 + ... for |x| < 0.1)."""
+    if abs(x) < 0.1:
+        term, total = -x, 0.0
+        for k in range(2, 24):
+            term *= -x
+            total += term / k
+        return total
+    return x - math.log1p(x)
 
 
 # ---------------------------------------------------------------------------
