@@ -258,6 +258,10 @@ def mutate_simulate(r, tmp):
         f = os.path.join(tmp, f"h{r.randrange(10**9)}.csv")
         opts.append(["--csv", f])
         outfiles.append(f)
+    elif r.random() < 0.1:
+        opts.append(["--csv", _out_path(r)])            # odd paths, relative to tmp
+    if r.random() < 0.03:                               # a real figure (~0.15 s)
+        opts.append(["--plot", r.choice(PLOT_PATHS) if r.random() < 0.8 else rnd_token(r)])
     # mutations
     for _ in range(r.choice([0, 1, 1, 2, 3])):
         k = r.random()
@@ -418,6 +422,11 @@ OUT_PATHS = ["out.csv", "sub/out.csv", "nodir/out.csv", "", " ", "a\x00b.csv", "
              "/proc/version/x.csv", "sub", "sub/", ".", "..", "-", "--json", "good.csv",
              "./good.csv", "accel.csv", "o\nut.csv", "😀.csv", "out.png", "/dev/full",
              "/proc/self/status", "good.csv/x.csv"]
+
+
+PLOT_PATHS = ["h.png", "h.svg", "H.PNG", "nodir/h.png", "h.pdf", "h", "", " ", "a\x00.png",
+              "/dev/null", "h.csv", ".png", "x" * 300 + ".svg", "/proc/version/h.png",
+              "o\nut.svg"]
 
 
 def _out_path(r):
