@@ -14,8 +14,8 @@ are those of :mod:`viscoimpact.cli`: every physical value goes through
 ``cli._quantity``; a :class:`ValueError` prints one line ``viscoimpact:
 error: ...`` and exits with status 2.
 
-:func:`main` runs these commands on their own (the same conventions), for
-tests and for use before the hook in ``cli.py`` exists.
+:func:`main` (``python -m viscoimpact.cli_analyze``) is the ``viscoimpact``
+command itself, so errors are handled in one place.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ import json
 import math
 import os
 import sys
-import traceback
 
 import numpy as np
 
@@ -458,44 +457,13 @@ def _cmd_fit(args, stdout):
 # ---------------------------------------------------------------------------
 # standalone entry point
 # ---------------------------------------------------------------------------
-def _parser():
-    try:
-        from .cli import _Parser as parser_class
-    except ImportError:  # pragma: no cover - cli always present
-        parser_class = argparse.ArgumentParser
-    p = parser_class(prog=PROG, description="viscoimpact analyze / fit")
-    p.add_argument("--verbose", action="store_true", default=False,
-                   help="show the traceback of an error")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    add_subcommands(sub)
-    return p
-
-
 def main(argv=None):
-    """Run ``analyze``/``fit`` with ``argv`` (default ``sys.argv[1:]``); return the
-    exit status (0 success, 2 invalid input, 1 internal error)."""
-    parser = _parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        code = exc.code
-        return code if isinstance(code, int) else (0 if code is None else 1)
-    verbose = getattr(args, "verbose", False)
-    try:
-        return args.func(args, sys.stdout)
-    except ValueError as exc:
-        if verbose:
-            traceback.print_exc()
-        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:
-        return 0
-    except Exception as exc:  # a bug: one line
-        if verbose:
-            traceback.print_exc()
-        print(f"{PROG}: error: internal error: {type(exc).__name__}: {exc} (please report "
-              f"it; --verbose shows the traceback)", file=sys.stderr)
-        return 1
+    """``python -m viscoimpact.cli_analyze ...``: the ``viscoimpact`` command
+    itself (:func:`viscoimpact.cli.main`, which includes ``analyze`` and
+    ``fit``), so that errors, exit statuses and warnings are handled in one
+    place."""
+    from .cli import main as cli_main
+    return cli_main(argv)
 
 
 if __name__ == "__main__":  # pragma: no cover
