@@ -601,9 +601,8 @@ def _fast_reproduce():
 
     def tiny():
         x = np.linspace(0.0, 1.0, 5)
-        def draw(fig, tables):
-            ax = fig.subplots()
-            ax.plot(tables["data"]["x"], tables["data"]["y"])
+        def draw(fig, tables):       # an empty figure: matplotlib's drawing is not
+            pass                     # under test, and was 90 % of the time per input
         return R.FigureSpec("tiny", "tiny", "a tiny figure", {"data": {"x": x, "y": x ** 2},
                             "extra": {"x": x}}, draw, figsize=(1.0, 1.0))
 
