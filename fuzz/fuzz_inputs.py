@@ -194,7 +194,7 @@ def check_cli(argv, code, out, err, outfiles=()):
         for f in outfiles:
             if os.path.exists(f):
                 return f"failing command left {f!r} behind"
-    if code == 0 and "--json" in argv:
+    if code == 0 and "--json" in argv and not {"--help", "-h", "--version"} & set(argv):
         try:
             obj = json.loads(out)
         except json.JSONDecodeError as exc:
