@@ -401,3 +401,34 @@ def test_cli_fit_timeout(tmp_path, capsys):
     assert cli.main(["fit", str(f), "--m", "0.1", "--v0", "1", "--timeout", "0"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "timeout" in err
+
+
+def test_fit_timeout_is_kept_when_every_evaluation_is_slow(monkeypatch):
+    """fit --timeout 20 of a power-law model on a trace read in the wrong time
+    unit ran for > 120 s (fuzz, fit entry, input 6477 of seed 11): every trial
+    impact failed only at the work bound, and the Jacobian's columns (and
+    their fallbacks) were evaluated without looking at the clock.  Counted, not
+    timed: after the deadline at most the final Jacobian is evaluated."""
+    import time
+    from viscoimpact import nonlinear as nl
+    monkeypatch.setattr(nl, "MAX_RHS_EVALS", 3000)      # cheap failures
+    t = np.arange(-200, 600) / 50e3 * 1e-9               # the trace, read as ns
+    tc = 6e-4 * 1e-9
+    F = np.where((t > 0) & (t < tc), 400 * np.sin(np.pi * np.clip(t, 0, tc) / tc), 0.0)
+    F = F + np.random.default_rng(1).normal(0, 1, t.size)
+    a = analyze_trace(t, F, "force", 0.1, v0=1.0)
+    starts = []
+    real = nl._integrate
+
+    def counted(system, separation):
+        starts.append(time.monotonic())
+        return real(system, separation)
+    monkeypatch.setattr(nl, "_integrate", counted)
+    timeout = 1.0
+    t0 = time.monotonic()
+    r = idf.fit("power-law-damped", [a], timeout=timeout)
+    late = sum(s > t0 + timeout for s in starts)
+    n = len(r.params)                                    # K, C, n, p, shift[0]
+    # the final Jacobian: n columns and at most n fallbacks, + the one in flight
+    # (before the fix: 16 of 29 evaluations started after the deadline)
+    assert late <= 2 * n + 1, (late, len(starts))

@@ -1017,6 +1017,7 @@ class _Engine:
         self.best = (math.inf, None)
         self.cache = {}
         self.nfev = 0
+        self._row_seconds = 0.0            # time of one evaluation (measured at the start)
         self.u0 = np.array([_inv(s.transform, s.start / s.scale, s.name) for s in self.var])
         self.lb = np.array([_inv_bound(s.transform, s.lo / s.scale, False) for s in self.var])
         self.ub = np.array([_inv_bound(s.transform, s.hi / s.scale, True) for s in self.var])
@@ -1033,7 +1034,15 @@ class _Engine:
 
     def _eval_rows(self, U):
         self.nfev += len(U)
-        return self.evaluate([self.natural(u) for u in U])
+        if self.timeout is None or len(U) == 1 or self._row_seconds < 0.05:
+            return self.evaluate([self.natural(u) for u in U])
+        # slow rows (a non-linear model far from the data): one at a time, so
+        # that the timeout is kept within one evaluation
+        out = []
+        for u in U:
+            self._check_time()
+            out.append(self.evaluate([self.natural(u)])[0])
+        return out
 
     def fun(self, u):
         key = u.tobytes()
@@ -1066,6 +1075,7 @@ class _Engine:
         for i in range(u.size):
             ri = R[i]
             if not np.all(np.isfinite(ri)):
+                self._check_time()
                 ui = u - sign[i] * h[i] * np.eye(u.size)[i]
                 ri = self._eval_rows([ui])[0]
                 J[:, i] = (r0 - ri) / (sign[i] * h[i]) if np.all(np.isfinite(ri)) else 0.0
@@ -1075,7 +1085,9 @@ class _Engine:
 
     def run(self, max_nfev=None, ftol=1e-10, xtol=1e-10, gtol=1e-10):
         timeout, self.timeout = self.timeout, None      # the start is always evaluated
+        t = time.monotonic()
         r0 = self.fun(self.u0)
+        self._row_seconds = time.monotonic() - t
         self.timeout = timeout
         if np.all(r0 == 1e8):
             raise ValueError("the model cannot be evaluated at the starting values "

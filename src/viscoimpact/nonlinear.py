@@ -122,9 +122,10 @@ SERIES_EPS = 1e-7
 SETTLE_TOL = 1e-7
 #: the safety horizon (an error, never a verdict) in slowest time scales
 HORIZON = 1e4
-#: work bound of one integration (typical impacts need 1e3 ... 1e4): beyond it
-#: the case is reported as outside the domain (RuntimeError), never a hang
-MAX_RHS_EVALS = 300_000
+#: work bound of one integration (typical impacts need 1e3 ... 1e4, the most in
+#: the test suite 1.7e4): beyond it the case is reported as outside the domain
+#: (RuntimeError), never a hang
+MAX_RHS_EVALS = 100_000
 #: the same for a QLV layer without equilibrium modulus under gravity
 HORIZON_FLUID = 1e2
 #: smallest restitution a separation must have to count as resolved
