@@ -562,9 +562,8 @@ def fuzz_fit(n, seed):
             elif r.random() < 0.2:
                 files = [good, good]
             model = r.choice(FIT_MODELS[:3]) if r.random() < 0.85 else r.choice(FIT_MODELS)
-            # every fit stops after 20 s (the watchdog reports inputs beyond HANG_SECONDS)
             opts = [["--m", "0.1"], ["--v0", " ".join(["1.0"] * len(files))],
-                    ["--model", model], ["--timeout", "20"]]
+                    ["--model", model]]
             if r.random() < 0.2:
                 opts.append(["--fit-on", FIT_OPTIONS["--fit-on"](r)])
             if r.random() < 0.2:
@@ -578,6 +577,9 @@ def fuzz_fit(n, seed):
                 argv.append(o[0])
                 if len(o) > 1:
                     argv += o[1].split(" ") if o[0] in ("--v0", "--h0") else o[1:]
+            # argparse keeps the last --timeout (mutated ones before it are still
+            # parsed and checked): every fit stops after 20 s, below HANG_SECONDS
+            argv += ["--timeout", "20"]
             argv = [a for a in argv if a != "--verbose"]
             p = _run_checked(argv, tmp, keep=keep)
             if p:
