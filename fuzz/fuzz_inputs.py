@@ -195,13 +195,14 @@ def check_cli(argv, code, out, err, outfiles=()):
             if os.path.exists(f):
                 return f"failing command left {f!r} behind"
     if code == 0 and "--json" in argv and not {"--help", "-h", "--version"} & set(argv):
+        def no_constant(name):        # NaN, Infinity, -Infinity are not JSON
+            raise ValueError(f"{name} in JSON")
         try:
-            obj = json.loads(out)
+            json.loads(out, parse_constant=no_constant)
         except json.JSONDecodeError as exc:
             return f"invalid JSON: {exc}"
-        if "NaN" in out:
-            return "NaN in JSON"
-        del obj
+        except ValueError as exc:     # (a file named "NaN" in a string is fine)
+            return str(exc)
     return None
 
 

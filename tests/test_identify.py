@@ -432,3 +432,40 @@ def test_fit_timeout_is_kept_when_every_evaluation_is_slow(monkeypatch):
     # the final Jacobian: n columns and at most n fallbacks, + the one in flight
     # (before the fix: 16 of 29 evaluations started after the deadline)
     assert late <= 2 * n + 1, (late, len(starts))
+
+
+def test_cli_linearity_shares_the_timeout_and_fits_the_joint_model_once(tmp_path, capsys,
+                                                                         monkeypatch):
+    """fit --linearity made the joint fit twice (once for the report, once inside
+    linearity_test), and --timeout applied to each of the n + 2 fits: a QLV
+    test on two traces ran > 120 s with --timeout 20 (fuzz, fit entry, input
+    6161 of seed 13).  Now n + 1 fits share the budget."""
+    from viscoimpact import cli
+    _, t, F = _one_trace()
+    files = []
+    for j in range(2):
+        f = tmp_path / f"tr{j}.csv"
+        np.savetxt(f, np.c_[t, F], delimiter=",", header="t,F", comments="")
+        files.append(str(f))
+    calls = []
+    real = idf.fit
+
+    def recording(model, data, **kw):
+        calls.append(kw.get("timeout"))
+        return real(model, data, **kw)
+    monkeypatch.setattr(idf, "fit", recording)
+    assert cli.main(["fit", *files, "--m", "0.1", "--v0", "1", "--linearity",
+                     "--timeout", "30"]) == 0
+    assert "Linearity" in capsys.readouterr().out
+    assert calls == [10.0, 10.0, 10.0]
+
+
+def test_linearity_test_reuses_a_joint_fit():
+    a, _, _ = _one_trace()
+    joint = idf.fit("kelvin-voigt", [a, a])
+    lt = idf.linearity_test([a, a], "kelvin-voigt", joint=joint)
+    assert lt.joint is joint
+    ref = idf.linearity_test([a, a], "kelvin-voigt")
+    assert lt.p_value == pytest.approx(ref.p_value, rel=1e-6, abs=1e-12)
+    with pytest.raises(ValueError, match="joint"):
+        idf.linearity_test([a, a], "kelvin-voigt", joint=idf.fit("kelvin-voigt", [a]))

@@ -248,8 +248,9 @@ def add_subcommands(subparsers):
     ft.add_argument("--alpha", type=_arg("alpha", "-"), default=0.05, metavar="A",
                     help="significance level of the linearity test (default 0.05)")
     ft.add_argument("--timeout", type=_arg("timeout", "s"), default=600.0, metavar="S",
-                    help="stop each least-squares fit after S seconds with the best "
-                         "parameters so far, and say so (default 600 s)")
+                    help="time budget [s] of the fits (shared by the joint and the "
+                         "per-file fits of --linearity): each stops after its share with "
+                         "the best parameters so far, and says so (default 600 s)")
     o = ft.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     o.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS,
@@ -437,11 +438,14 @@ def _cmd_fit(args, stdout):
     v0s = _per_file(args.v0, n, "v0")
     h0s = _per_file(args.h0, n, "h0")
     analyses = [_analyze_file(f, args, v0=v, h0=h) for f, v, h in zip(args.files, v0s, h0s)]
-    opts = dict(fit_on=args.fit_on, separation=args.separation, timeout=args.timeout)
+    # --timeout is the budget of the command: with --linearity it is shared by the
+    # joint fit and the n separate ones (each stops after its share)
+    share = args.timeout / (n + 1) if args.linearity else args.timeout
+    opts = dict(fit_on=args.fit_on, separation=args.separation, timeout=share)
     res = fit(args.model, analyses, **opts)
     lt = None
     if args.linearity:
-        lt = linearity_test(analyses, args.model, alpha=args.alpha, **opts)
+        lt = linearity_test(analyses, args.model, alpha=args.alpha, joint=res, **opts)
     if args.json:
         obj = {"fit": res.to_dict(), "files": list(args.files)}
         if lt is not None:

@@ -1722,7 +1722,7 @@ class LinearityTest:
         return self.verdict
 
 
-def linearity_test(data, model="kelvin-voigt", *, alpha=0.05, **fit_options):
+def linearity_test(data, model="kelvin-voigt", *, alpha=0.05, joint=None, **fit_options):
     r"""Is one (linear) model consistent with traces at several drop heights?
 
     Fits ``model`` jointly to all traces (shared parameters, one time shift per
@@ -1741,8 +1741,12 @@ def linearity_test(data, model="kelvin-voigt", *, alpha=0.05, **fit_options):
         The model (default Kelvin--Voigt; any family works).
     alpha : float, optional
         Significance level of the verdict, in (0, 1) (default 0.05).
+    joint : FitResult, optional
+        The joint fit of ``model`` to all of ``data`` with the same
+        ``fit_options``, if already made (it is not made again).
     **fit_options
-        Passed to :func:`fit` (``fit_on``, ``bounds``, ``fixed``...).
+        Passed to :func:`fit` (``fit_on``, ``bounds``, ``fixed``, ``timeout``
+        (per fit)...).
 
     Returns
     -------
@@ -1753,7 +1757,11 @@ def linearity_test(data, model="kelvin-voigt", *, alpha=0.05, **fit_options):
         raise ValueError(f"linearity_test needs at least 2 traces, got {len(ds)}")
     alpha = float(as_param(alpha, "alpha", upper=1.0))
     fam, _ = family_of(model)
-    joint = fit(model, ds, **fit_options)
+    if joint is None:
+        joint = fit(model, ds, **fit_options)
+    elif not isinstance(joint, FitResult) or len(joint.labels) != len(ds):
+        raise ValueError("joint must be the FitResult of fit(model, data, ...) of all "
+                         f"{len(ds)} traces, got {type(joint).__name__}")
     sep = [fit(model, [d], **fit_options) for d in ds]
     chi_j = joint.chisqr
     chi_s = sum(f.chisqr for f in sep)
