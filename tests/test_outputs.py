@@ -42,6 +42,34 @@ def test_pending_outputs_commit_and_discard(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
 
 
+def test_commit_is_all_or_nothing(tmp_path):
+    """simulate --csv h.csv --plot <300 x>.svg: the CSV was renamed into place,
+    then the plot's rename failed (name too long) and the CSV stayed behind
+    (fuzz, simulate entry, input 9912 of seed 51).  A failed commit now puts
+    back what it had renamed, the earlier file of that name included."""
+    a = tmp_path / "a.csv"
+    a.write_text("old\n")
+    po = _files.PendingOutputs()
+    with po.open(a, "--csv") as fh:
+        fh.write("new\n")
+    with po.open(tmp_path / "b.csv", "--x") as fh:
+        fh.write("b\n")
+    bad = po.path(tmp_path / ("x" * 300 + ".svg"), "--plot")     # rename will fail
+    with open(bad, "w") as fh:
+        fh.write("<svg/>")
+    with pytest.raises(ValueError, match="--plot"):
+        po.commit()
+    assert a.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+def test_simulate_file_name_too_long(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(SIM + ["--csv", "h.csv", "--plot", "x" * 300 + ".svg"]) == 2
+    assert "longer than" in _err_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_committed_file_has_the_permissions_open_would_give(tmp_path):
     with _files.atomic_open(tmp_path / "x.csv", "--csv") as fh:
         fh.write("1\n")

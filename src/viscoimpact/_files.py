@@ -58,6 +58,13 @@ def check_output_path(path, option, *, suffixes=None):
     if not os.path.isdir(folder):
         what = "is not a folder" if os.path.exists(folder) else "does not exist"
         raise ValueError(f"{option}: the folder {folder!r} of {text!r} {what}")
+    try:
+        name_max = os.pathconf(folder, "PC_NAME_MAX")
+    except (AttributeError, ValueError, OSError):
+        name_max = 255
+    if len(os.fsencode(os.path.basename(text))) > name_max:
+        raise ValueError(f"{option}: the file name {os.path.basename(text)[:40]!r}... is "
+                         f"longer than the {name_max} bytes this folder allows")
     return text
 
 
@@ -117,23 +124,41 @@ class PendingOutputs:
             raise _oserror(option, final, exc) from None
 
     def commit(self):
-        """Rename every temporary to its final name (in the order opened)."""
+        """Rename every temporary to its final name (in the order opened).
+
+        All or nothing: if a rename fails, the files already renamed are
+        put back as they were (an earlier file of the same name is restored
+        from a hard-link backup made just before), the other temporaries are
+        removed, and a :class:`ValueError` names the option."""
         pending, self._pending = self._pending, []
-        done = 0
+        files = [(tmp, final, option) for tmp, final, option in pending if tmp is not None]
+        backups = {}                 # final -> hard link of the file it replaces
+        done = []
         try:
-            for tmp, final, option in pending:
-                if tmp is None:
-                    done += 1
-                    continue
+            for tmp, final, option in files:
+                if os.path.isfile(final) and not os.path.islink(final):
+                    backups[final] = _backup(final)
                 try:
                     os.replace(tmp, final)
                 except OSError as exc:
                     raise _oserror(option, final, exc) from None
-                done += 1
+                done.append(final)
+        except BaseException:
+            for final in reversed(done):          # undo, newest first
+                old = backups.get(final)
+                if old is not None:
+                    try:
+                        os.replace(old, final)
+                    except OSError:
+                        pass
+                else:
+                    _unlink(final)
+            for tmp, _, _ in files:
+                _unlink(tmp)
+            raise
         finally:
-            for tmp, _, _ in pending[done:]:
-                if tmp is not None:
-                    _unlink(tmp)
+            for old in backups.values():
+                _unlink(old)
 
     def discard(self):
         """Remove every temporary; the final files are not touched."""
@@ -202,6 +227,22 @@ def _umask():
         _UMASK = os.umask(0o022)
         os.umask(_UMASK)
     return _UMASK
+
+
+def _backup(path):
+    """A hard link to ``path`` under a temporary name beside it (no data is
+    copied), or None where the file system has no hard links."""
+    folder, name = os.path.split(path)
+    for _ in range(8):
+        link = os.path.join(folder, f".{name[:80]}.{os.urandom(4).hex()}.bak")
+        try:
+            os.link(path, link)
+            return link
+        except FileExistsError:
+            continue
+        except OSError:
+            return None
+    return None
 
 
 def _unlink(path):
