@@ -171,8 +171,9 @@ class Progress:
 
     def __call__(self, i, problems, new=None):
         if new is not None and Progress.every:
-            print(f"[{self.name}] PROBLEM at input {i}: {repr(new)[:400]}", file=sys.stderr,
-                  flush=True)
+            what, why = (new if isinstance(new, tuple) and len(new) == 2 else (new, ""))
+            print(f"[{self.name}] PROBLEM at input {i}: {str(why)[:300]} <- "
+                  f"{repr(what)[:600]}", file=sys.stderr, flush=True)
         now = time.perf_counter()
         if Progress.every and (now - self.last >= Progress.every or i == self.n):
             self.last = now
@@ -746,11 +747,12 @@ def main(argv=None):
         probs = ENTRIES[name](a.n, a.seed)
         dt = time.perf_counter() - t0
         summary[name] = dict(inputs=a.n, seed=a.seed, problems=len(probs), seconds=round(dt, 1),
-                             examples=[repr(p)[:300] for p in probs[:10]])
+                             examples=[[str(p[-1])[:300], repr(p[0])[:600]]
+                                       for p in probs[:10]])
         print(f"{name:9s} {a.n} inputs (seed {a.seed}) in {dt:.0f} s: {len(probs)} problems",
               flush=True)
         for p in probs[:10]:
-            print("   ", repr(p)[:300])
+            print("   ", str(p[-1])[:300], "<-", repr(p[0])[:300])
         if a.json:
             with open(a.json, "w") as fh:
                 json.dump(summary, fh, indent=1)
