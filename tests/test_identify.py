@@ -469,3 +469,22 @@ def test_linearity_test_reuses_a_joint_fit():
     assert lt.p_value == pytest.approx(ref.p_value, rel=1e-6, abs=1e-12)
     with pytest.raises(ValueError, match="joint"):
         idf.linearity_test([a, a], "kelvin-voigt", joint=idf.fit("kelvin-voigt", [a]))
+
+
+def test_cli_fit_extreme_mass_is_a_result_or_a_clear_error(tmp_path, capsys):
+    """fit accel.csv --m 1e-300 --model kelvin-voigt: sqrt(k m) underflowed to 0
+    in the derived damping ratio, ZeroDivisionError, exit 1 (fuzz, fit entry,
+    input 32086 of seed 13)."""
+    from viscoimpact import cli
+    _, t, F = _one_trace()
+    f = tmp_path / "acc.csv"
+    np.savetxt(f, np.c_[t * 1e3, 1.0 - F / (0.1 * 9.80665)], delimiter=",",
+               header="time_ms,a_g", comments="")
+    base = ["fit", str(f), "--m", "1e-300", "--v0", "1", "--accel-col", "a_g",
+            "--signal-unit", "g", "--time-unit", "ms", "--time-col", "time_ms", "--timeout", "20"]
+    for model in ("kelvin-voigt", "maxwell", "standard-solid"):
+        code = cli.main(base + ["--model", model])
+        err = capsys.readouterr().err
+        assert code in (0, 2) and "internal error" not in err, (model, err)
+        assert code == 0 or err.count("\n") == 1
+    assert idf._kv_derived({"k": 1e-20, "b": 1e-3}, 1e-300)["eta"] > 0

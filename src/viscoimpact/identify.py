@@ -493,17 +493,27 @@ class Family:
         return cls(name, title, ps, build, linear=linear, vectorized=False)
 
 
+def _div(a, b):
+    """a / b, with +-inf (or 0 for 0/0) where b is 0 or the quotient
+    overflows: derived values of extreme fits (m = 1e-300) are results."""
+    with np.errstate(all="ignore"):
+        q = np.float64(a) / np.float64(b)
+    return 0.0 if math.isnan(q) else float(q)
+
+
 def _kv_derived(v, m):
-    return {"eta": v["b"] / (2.0 * math.sqrt(v["k"] * m)), "omega0": math.sqrt(v["k"] / m)}
+    sk, sm = math.sqrt(v["k"]), math.sqrt(m)       # sqrt(k m) would underflow
+    return {"eta": _div(v["b"], 2.0 * sk * sm), "omega0": _div(sk, sm)}
 
 
 def _mx_derived(v, m):
-    return {"zeta": math.sqrt(v["k"] * m) / (2.0 * v["b"]), "tau_R": v["b"] / v["k"],
-            "omega0": math.sqrt(v["k"] / m)}
+    sk, sm = math.sqrt(v["k"]), math.sqrt(m)
+    return {"zeta": _div(sk * sm, 2.0 * v["b"]), "tau_R": _div(v["b"], v["k"]),
+            "omega0": _div(sk, sm)}
 
 
 def _sls_derived(v, m):
-    return {"kinf": v["rho"] * v["k0"], "Lambda": v["k0"] * v["tau"] ** 2 / m}
+    return {"kinf": v["rho"] * v["k0"], "Lambda": _div(v["k0"] * v["tau"] * v["tau"], m)}
 
 
 _N_BOUNDS = (0.5, 6.0)
