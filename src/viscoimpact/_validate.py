@@ -65,3 +65,21 @@ def as_param(value, name, *, positive=True, allow_zero=False, upper=None,
             rng = f"<= {upper}" if upper_inclusive else f"< {upper}"
             raise ValueError(f"{name} must be {rng}{unit_s}, got {_describe(arr[bad])}")
     return arr
+
+
+def check_relaxes(why, **arrays):
+    """Raise ValueError unless the arrays (k0, kinf first, then any others
+    that must broadcast with them) broadcast and kinf < k0 everywhere; ``why``
+    is the parenthesised reason in the message."""
+    names = list(arrays)
+    try:
+        k0b, kib, *_ = np.broadcast_arrays(*arrays.values())
+    except ValueError:
+        shapes = ", ".join(str(np.shape(a)) for a in arrays.values())
+        which = " and ".join(names) if len(names) == 2 else ", ".join(names)
+        raise ValueError(f"{which} do not broadcast: shapes {shapes}") from None
+    bad = kib >= k0b
+    if bad.any():
+        raise ValueError(f"kinf must be < k0 ({why}), got kinf="
+                         f"{float(kib[bad].reshape(-1)[0])!r} with k0="
+                         f"{float(k0b[bad].reshape(-1)[0])!r}")

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_param
+from ._validate import as_param, check_relaxes
 
 __all__ = ["LinearModel", "KelvinVoigt", "Maxwell", "StandardSolid", "Prony"]
 
@@ -299,16 +299,7 @@ class StandardSolid(LinearModel):
         self.k0 = as_param(k0, "k0", unit="N/m")
         self.kinf = as_param(kinf, "kinf", unit="N/m")
         self.tau = as_param(tau, "tau", unit="s")
-        try:
-            k0b, kib, _ = np.broadcast_arrays(self.k0, self.kinf, self.tau)
-        except ValueError:
-            raise ValueError(f"k0, kinf, tau do not broadcast: shapes {self.k0.shape}, "
-                             f"{self.kinf.shape}, {self.tau.shape}") from None
-        bad = kib >= k0b
-        if bad.any():
-            raise ValueError(f"kinf must be < k0 (0 < rho = kinf/k0 < 1), got kinf="
-                             f"{float(kib[bad].reshape(-1)[0])!r} with k0="
-                             f"{float(k0b[bad].reshape(-1)[0])!r}")
+        check_relaxes("0 < rho = kinf/k0 < 1", k0=self.k0, kinf=self.kinf, tau=self.tau)
 
     @property
     def rho(self):

@@ -47,7 +47,7 @@ import numpy as np
 import scipy.fft as sfft
 from scipy.optimize import brentq, least_squares, nnls
 
-from ._validate import as_param
+from ._validate import as_param, check_relaxes
 from .mittag_leffler import mittag_leffler
 
 __all__ = ["RelaxationModel", "PowerLaw", "StretchedExponential", "FractionalZener",
@@ -1292,16 +1292,7 @@ def _relaxing_solid(k0, kinf, tau, exponent, exponent_name):
     kinf = as_param(kinf, "kinf", allow_zero=True, unit="N/m")
     tau = as_param(tau, "tau", unit="s")
     exponent = as_param(exponent, exponent_name, upper=1.0, upper_inclusive=True)
-    try:
-        k0b, kib = np.broadcast_arrays(k0, kinf)
-    except ValueError:
-        raise ValueError(f"k0 and kinf do not broadcast: shapes {k0.shape}, "
-                         f"{kinf.shape}") from None
-    bad = kib >= k0b
-    if bad.any():
-        raise ValueError(f"kinf must be < k0 (the layer relaxes), got kinf="
-                         f"{float(kib[bad].reshape(-1)[0])!r} with k0="
-                         f"{float(k0b[bad].reshape(-1)[0])!r}")
+    check_relaxes("the layer relaxes", k0=k0, kinf=kinf)
     return k0, kinf, tau, exponent
 
 
