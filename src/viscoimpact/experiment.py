@@ -961,7 +961,8 @@ def analyze_trace(t, signal, kind="force", m=None, v0=None, h0=None, g=STANDARD_
             return _analyze(t, s, kind, m, v0, h0v, g, specimen, polarity, baseline, offset,
                             noise, threshold, release, sigma_ref, smooth)
     except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
-        raise ValueError(f"the trace cannot be analysed with m={m!r} kg, v0={v0!r} m/s: "
+        raise ValueError(f"the trace cannot be analysed with m={m!r} kg, v0={v0!r} m/s, "
+                         f"g={g!r} m/s^2: "
                          f"the arithmetic leaves the floating-point range ({exc}); check "
                          f"the units (SI: kg, m/s, N or m/s^2, s)") from None
 
@@ -1020,6 +1021,8 @@ def _analyze(t, s, kind, m, v0, h0v, g, specimen, polarity, baseline, offset, no
     P1 = np.concatenate([P[:jm], [np.interp(tm, tg, P)]])
     Wc = _integral(tg1, P1) if tg1.size >= 2 else 0.0
     Er = 0.5 * m * vc * vc
+    _check_finite_kinematics(x_m=xm, x_c=xc, v_c=vc, E0=E0, E1=Er,
+                             W_g=Wg, W_l=Wl, W_c=Wc)
     F1 = np.concatenate([Fg[:jm], [np.interp(tm, tg, Fg)]])
     I_comp = _integral(tg1, F1) if tg1.size >= 2 else 0.0
     impulse = _integral(tg, Fg)
@@ -1094,6 +1097,14 @@ def _analyze(t, s, kind, m, v0, h0v, g, specimen, polarity, baseline, offset, no
         uncertainty=unc, warnings=warnings,
         t=tg - ts, force=Fg, acceleration=ag, velocity=vg, displacement=xg,
         window_time=t[win] - ts, window_force=F_all[win], specimen=specimen)
+
+
+def _check_finite_kinematics(**values):
+    """OverflowError if a kinematic or energy value overflowed in float
+    arithmetic (which, unlike numpy's, does not raise): e.g. g = 1e300 m/s^2."""
+    bad = [f"{k} = {float(v)!r}" for k, v in values.items() if not math.isfinite(v)]
+    if bad:
+        raise OverflowError(", ".join(bad))
 
 
 def analyze_csv(path, kind=None, m=None, v0=None, h0=None, g=STANDARD_GRAVITY, specimen=None,

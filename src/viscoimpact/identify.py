@@ -501,6 +501,13 @@ def _div(a, b):
     return 0.0 if math.isnan(q) else float(q)
 
 
+def _pow(x, p):
+    """x ** p, with inf or 0 where it over- or underflows (Python's float
+    power raises OverflowError instead)."""
+    with np.errstate(all="ignore"):
+        return float(np.float64(x) ** p)
+
+
 def _kv_derived(v, m):
     sk, sm = math.sqrt(v["k"]), math.sqrt(m)       # sqrt(k m) would underflow
     return {"eta": _div(v["b"], 2.0 * sk * sm), "omega0": _div(sk, sm)}
@@ -815,7 +822,7 @@ def _guess_one(fam, m, v0, tc, e, xm, FM, n=math.nan):
                 ratio = float(exact.kelvin_voigt_max_force(eta)) / \
                     float(exact.kelvin_voigt_max_displacement(eta))
                 w0 = math.sqrt(FM / xm / ratio / m)
-            return {"k": m * w0 * w0, "b": 2.0 * eta * m * w0}
+            return _finite_start(name, {"k": m * w0 * w0, "b": 2.0 * eta * m * w0}, xm, FM)
         zeta = float(maxwell_zeta(e))
         if have_tc:
             w0 = float(exact.maxwell_duration(zeta)) / tc
@@ -826,26 +833,39 @@ def _guess_one(fam, m, v0, tc, e, xm, FM, n=math.nan):
         k = m * w0 * w0
         b = math.sqrt(k * m) / (2.0 * zeta)
         if name == "maxwell":
-            return {"k": k, "b": b}
-        return {"k0": k, "rho": 0.1, "tau": b / k}
+            return _finite_start(name, {"k": k, "b": b}, xm, FM)
+        return _finite_start(name, {"k0": k, "rho": 0.1, "tau": b / k}, xm, FM)
     n = 1.5 if not (math.isfinite(n) and name != "nonlinear-kelvin-voigt") else n
     if not have_x:
         raise ValueError("guess needs the maximum displacement and force of the data")
-    K = (n + 1.0) * m * v0 * v0 / (2.0 * xm ** (n + 1.0))
+    K = _div((n + 1.0) * m * v0 * v0, 2.0 * _pow(xm, n + 1.0))
     if name == "hertz":
-        return {"K": K, "n": n}
+        return _finite_start(name, {"K": K, "n": n}, xm, FM)
     av = _hc_alpha_v0(e)
     alpha = av / v0
     if name == "hunt-crossley":
-        return {"K": K, "c": alpha / 1.5, "n": n}
-    if name == "nonlinear-kelvin-voigt":
-        k = m * v0 * v0 / (xm * xm)
-        return {"k": k, "c": alpha * k}
-    if name == "power-law-damped":
-        return {"K": K, "C": alpha * K, "n": n, "p": n}
-    if name == "qlv":
-        return {"A": K, "n": n, "g_inf": 0.5, "tau": tc if have_tc else xm / v0}
-    raise ValueError(f"no automatic starting values for family {name!r}: give params=")
+        out = {"K": K, "c": alpha / 1.5, "n": n}
+    elif name == "nonlinear-kelvin-voigt":
+        k = _div(m * v0 * v0, xm * xm)
+        out = {"k": k, "c": alpha * k}
+    elif name == "power-law-damped":
+        out = {"K": K, "C": alpha * K, "n": n, "p": n}
+    elif name == "qlv":
+        out = {"A": K, "n": n, "g_inf": 0.5, "tau": tc if have_tc else xm / v0}
+    else:
+        raise ValueError(f"no automatic starting values for family {name!r}: give params=")
+    return _finite_start(name, out, xm, FM)
+
+
+def _finite_start(name, start, xm, FM):
+    """``start``, or a ValueError if a value over- or underflowed (data far
+    outside double precision, e.g. x_m = 1e296 m from g = 1e300 m/s^2)."""
+    for key, val in start.items():
+        if not (math.isfinite(val) and val > 0):
+            raise ValueError(f"no automatic starting value of {key} for {name}: the "
+                             f"data give {val!r} (x_m = {xm!r} m, F_M = {FM!r} N); give the "
+                             f"starting values (params=)")
+    return start
 
 
 def _combine(fam, guesses):
@@ -960,6 +980,12 @@ class _FitStopped(Exception):
     pass
 
 
+def _usable(r):
+    """Residuals a fit can use: finite, with a finite sum of squares."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(np.all(np.isfinite(r))) and math.isfinite(float(np.dot(r, r)))
+
+
 def _specs_for(fam, start, fixed, bounds, given=()):
     """Parameter specs; starting values not in ``given`` (i.e. guessed) are
     moved into the bounds, given ones outside them are an error."""
@@ -1060,7 +1086,7 @@ class _Engine:
             return self.cache[key]
         self._check_time()
         r = self._eval_rows([u])[0]
-        if not np.all(np.isfinite(r)):
+        if not _usable(r):
             r = np.full(r.shape, 1e8)
         else:
             c = float(np.dot(r, r))
@@ -1083,14 +1109,16 @@ class _Engine:
         R = self._eval_rows(U)
         J = np.empty((r0.size, u.size))
         for i in range(u.size):
-            ri = R[i]
-            if not np.all(np.isfinite(ri)):
+            ri, side = R[i], sign[i]
+            if not _usable(ri):
                 self._check_time()
-                ui = u - sign[i] * h[i] * np.eye(u.size)[i]
-                ri = self._eval_rows([ui])[0]
-                J[:, i] = (r0 - ri) / (sign[i] * h[i]) if np.all(np.isfinite(ri)) else 0.0
-            else:
-                J[:, i] = (ri - r0) / (sign[i] * h[i])
+                side = -sign[i]
+                ri = self._eval_rows([u + side * h[i] * np.eye(u.size)[i]])[0]
+            with np.errstate(over="ignore", invalid="ignore"):
+                col = (ri - r0) / (side * h[i])
+            # a column that cannot be evaluated on either side, or whose
+            # difference overflows, carries no information
+            J[:, i] = col if _usable(ri) and np.all(np.isfinite(col)) else 0.0
         return J
 
     def run(self, max_nfev=None, ftol=1e-10, xtol=1e-10, gtol=1e-10):
@@ -1113,6 +1141,13 @@ class _Engine:
             stopped = True
             u = self.best[1] if self.best[1] is not None else self.u0
             msg, ok, active = f"stopped after the timeout of {self.timeout:g} s", False, None
+        except ValueError as exc:
+            # scipy's own checks (finite Jacobian, finite steps): residuals so
+            # large that the solver's products overflow (data in wrong units)
+            at = self.natural(self.best[1] if self.best[1] is not None else self.u0)
+            raise ValueError(f"the least-squares solver failed near {at}: {exc}; the "
+                             f"residuals or their derivatives are far outside double "
+                             f"precision (check the units of the data)") from exc
         self.timeout = None
         r = self.fun(u)
         J = self.jac(u)
@@ -2041,7 +2076,7 @@ def fit_summary(model, data=None, *, m=None, specimen=None, gravity=True,
                 # keep the energy balance at the middle row with the new exponent
                 for key in ("K", "A"):
                     if key in s2:
-                        s2[key] = g0[key] * xm ** (1.5 - nn) * (nn + 1) / 2.5
+                        s2[key] = g0[key] * _pow(xm, 1.5 - nn) * (nn + 1) / 2.5
                 if "C" in s2:
                     s2["C"] = g0["C"] * s2["K"] / g0["K"]
                 if "p" in s2:
