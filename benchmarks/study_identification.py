@@ -106,7 +106,9 @@ def run(args):
         t_rep = time.monotonic()
         try:
             rec = recovery.replicate(fam, noise, seed, models=models, methods=methods,
-                                     n_boot=args.n_boot, fit_timeout=args.fit_timeout)
+                                     n_boot=args.n_boot, fit_timeout=args.fit_timeout,
+                                     interval_timeout=args.interval_timeout,
+                                     estimators=args.estimators)
         except (ValueError, RuntimeError) as exc:
             rec = {"family": fam, "noise": noise, "seed": seed, "error": str(exc)}
         rec.update(env, wall=time.monotonic() - t_rep, bootstrap="bootstrap" in methods)
@@ -137,17 +139,27 @@ def _pct(k, n, digits=0):
     return f"{100 * k / n:.{digits}f} % ({k}/{n}; {100 * lo:.0f}-{100 * hi:.0f})"
 
 
+def _union(iv, keys):
+    """The union (hull) of the intervals of ``keys`` (all present), or None."""
+    if not all(isinstance(iv.get(k), dict) for k in keys):
+        return None
+    return {p: [min(iv[k][p][0] for k in keys), max(iv[k][p][1] for k in keys)]
+            for p in iv[keys[0]]}
+
+
 def summarize(args):
     recs = [json.loads(x) for x in Path(args.out).read_text().splitlines() if x.strip()]
     cov = defaultdict(lambda: [0, 0])
     covp = defaultdict(lambda: [0, 0])
-    sel = defaultdict(lambda: [0, 0, 0])
+    sel = defaultdict(lambda: defaultdict(lambda: [0, 0]))
     reps = defaultdict(int)
     errors = defaultdict(int)
     secs = defaultdict(list)
     wall = defaultdict(list)
+    wall_cell = defaultdict(list)
     paths = defaultdict(int)
     redchi = defaultdict(list)
+    methods, crits = [], []
     for r in recs:
         cell = (r["family"], r["noise"])
         if "error" in r:
@@ -156,39 +168,47 @@ def summarize(args):
         reps[cell] += 1
         if "wall" in r:
             wall[bool(r.get("bootstrap"))].append(r["wall"])
+            wall_cell[cell].append(r["wall"])
         paths[(r.get("accel"), r.get("numba"), r.get("commit"))] += 1
         redchi[cell].append(r["redchi"])
-        for m, c in r["covered"].items():
+        covered = dict(r["covered"])
+        if "covariance" in covered and "covariance_hac" in covered:
+            u = _union(r["intervals"], ["covariance", "covariance_hac"])
+            covered["union(cov, hac)"] = {k: bool(u[k][0] <= v <= u[k][1])
+                                          for k, v in r["truth"].items()}
+        for m, c in covered.items():
+            if m not in methods:
+                methods.append(m)
             for k, v in c.items():
                 cov[cell + (m,)][0] += bool(v)
                 cov[cell + (m,)][1] += 1
                 covp[cell + (m, k)][0] += bool(v)
                 covp[cell + (m, k)][1] += 1
-        for m, s in r["seconds"].items():
-            secs[m].append(s)
+        for m, sec in r["seconds"].items():
+            secs[m].append(sec)
         if "selection" in r:
-            s = sel[cell]
-            s[0] += r["selection"]["ok"]
-            s[1] += r["selection"]["ok_raw"]
-            s[2] += 1
-    L = ["| truth | noise | replicates | median red. chi2 | select: true or containing "
-         "(AICc, N_eff; Wilson 95 %) | (AICc, raw N) | coverage covariance | profile | bootstrap |",
-         "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+            picks = r["selection"].get("picks") or {
+                "aicc": {"ok": r["selection"]["ok"]}, "aicc_raw": {"ok": r["selection"]["ok_raw"]}}
+            for c, v in picks.items():
+                if c not in crits:
+                    crits.append(c)
+                sel[cell][c][0] += bool(v["ok"])
+                sel[cell][c][1] += 1
+    head = (["truth", "noise", "replicates", "median red. chi2"]
+            + [f"select {c}" for c in crits] + [f"coverage {m}" for m in methods])
+    L = ["| " + " | ".join(head) + " |", "|" + "---|" * 2 + "---:|" * (len(head) - 2)]
     for cell in sorted(reps):
-        s = sel.get(cell, [0, 0, 0])
-        row = [cell[0], cell[1], str(reps[cell]), f"{np.median(redchi[cell]):.3g}",
-               _pct(s[0], s[2]), _pct(s[1], s[2])]
-        for m in ("covariance", "profile", "bootstrap"):
-            row.append(_pct(*cov.get(cell + (m,), [0, 0]), 1))
+        row = [cell[0], cell[1], str(reps[cell]), f"{np.median(redchi[cell]):.3g}"]
+        row += [_pct(*sel[cell][c]) for c in crits]
+        row += [_pct(*cov.get(cell + (m,), [0, 0]), 1) for m in methods]
         L.append("| " + " | ".join(row) + " |")
     for noise in sorted({c[1] for c in reps}):      # pooled over the families
         cells = [c for c in reps if c[1] == noise]
-        row = ["all", noise, str(sum(reps[c] for c in cells)), "-",
-               _pct(sum(sel[c][0] for c in cells), sum(sel[c][2] for c in cells)),
-               _pct(sum(sel[c][1] for c in cells), sum(sel[c][2] for c in cells))]
-        for m in ("covariance", "profile", "bootstrap"):
-            row.append(_pct(sum(cov[c + (m,)][0] for c in cells),
-                            sum(cov[c + (m,)][1] for c in cells), 1))
+        row = ["all", noise, str(sum(reps[c] for c in cells)), "-"]
+        row += [_pct(sum(sel[c][k][0] for c in cells), sum(sel[c][k][1] for c in cells))
+                for k in crits]
+        row += [_pct(sum(cov[c + (m,)][0] for c in cells),
+                     sum(cov[c + (m,)][1] for c in cells), 1) for m in methods]
         L.append("| " + " | ".join(row) + " |")
     L.append("")
     L.append("Per parameter (covered/intervals):")
@@ -197,11 +217,17 @@ def summarize(args):
             f"{key[3]} {covp[key][0]}/{covp[key][1]}" for key in sorted(covp)
             if key[:3] == group))
     L.append("Median seconds per replicate step: " + ", ".join(
-        f"{m} {np.median(v):.1f}" for m, v in sorted(secs.items())))
+        f"{m} {np.median(v):.2f}" for m, v in sorted(secs.items())))
     for b, v in sorted(wall.items()):
         L.append(f"Wall seconds per replicate {'with' if b else 'without'} bootstrap: "
                  f"median {np.median(v):.1f}, mean {np.mean(v):.1f}, max {np.max(v):.1f} "
                  f"(n = {len(v)})")
+    if wall_cell:
+        L.append("Mean wall seconds per replicate by cell: " + ", ".join(
+            f"{c[0]}/{c[1]} {np.mean(v):.1f}" for c, v in sorted(wall_cell.items())))
+        tot = sum(np.mean(v) for v in wall_cell.values()) * 200
+        L.append(f"200 replicates of each of these {len(wall_cell)} cells at these means: "
+                 f"{tot / 3600:.1f} h of one process")
     if any(k != (None, None, None) for k in paths):
         L.append("Code that ran (accelerator, numba, commit): " + ", ".join(
             f"{k}: {n}" for k, n in paths.items()))
@@ -217,12 +243,19 @@ def main(argv=None):
                     choices=list(recovery.TRUTHS))
     ap.add_argument("--noise", nargs="+", default=list(recovery.NOISES),
                     choices=list(recovery.NOISES))
-    ap.add_argument("--methods", nargs="+", default=["covariance", "profile", "bootstrap"],
-                    choices=["covariance", "profile", "bootstrap", "mcmc"])
+    ap.add_argument("--methods", nargs="+", default=["covariance", "bootstrap"],
+                    choices=["covariance", "profile", "bootstrap", "mcmc"],
+                    help="interval methods (default covariance and bootstrap: the profile "
+                         "made 83 %% of the time of the v2 run; add it when wanted)")
+    ap.add_argument("--estimators", nargs="+", default=["ar", "hac"], choices=["ar", "hac"],
+                    help="covariance estimators each method is evaluated with, on the same "
+                         "fit (keys 'method' and 'method_hac')")
+    ap.add_argument("--interval-timeout", type=float, default=60.0,
+                    help="time budget of each interval computation [s]")
     ap.add_argument("--models", nargs="+", default=["all"],
                     help="candidates of select ('all', 'none' or family names)")
     ap.add_argument("--n-boot", type=int, default=100)
-    ap.add_argument("--boot-every", type=int, default=1,
+    ap.add_argument("--boot-every", type=int, default=4,
                     help="bootstrap only in every k-th replicate (the k-th, 2k-th...: it costs n-boot "
                          "refits)")
     ap.add_argument("--fit-timeout", type=float, default=60.0)

@@ -51,6 +51,9 @@ class TraceData:
     label : str
     dt : float
         Sampling interval [s] (scale of the time shift).
+    v0_sd : float
+        Standard uncertainty of ``v0`` [m/s] (0: exact); with a non-zero value
+        the fit's intervals include its propagation (``v0`` stays fixed).
     """
 
     t: np.ndarray
@@ -65,6 +68,7 @@ class TraceData:
     summary: dict = field(default_factory=dict)
     label: str = ""
     dt: float = 0.0
+    v0_sd: float = 0.0
 
     def __post_init__(self):
         self.t = np.asarray(as_param(self.t, "t", positive=False, unit="s"), float)
@@ -79,6 +83,7 @@ class TraceData:
         self.v0 = float(as_param(self.v0, "v0", unit="m/s"))
         self.g = float(as_param(self.g, "g", allow_zero=True, unit="m/s^2"))
         self.sigma = float(as_param(self.sigma, "sigma", unit="N"))
+        self.v0_sd = float(as_param(self.v0_sd, "v0_sd", allow_zero=True, unit="m/s"))
         if not self.dt:
             self.dt = float(np.median(np.diff(self.t)))
         if not self.summary:
@@ -105,7 +110,13 @@ class TraceData:
         return cls(analysis.window_time, analysis.window_force, analysis.m, analysis.v0,
                    analysis.g, sigma, analysis.t, analysis.displacement, sx, summ,
                    label or (f"h0={analysis.h0 * 1e3:.4g} mm" if math.isfinite(analysis.h0)
-                             else f"v0={analysis.v0:.4g} m/s"), analysis.dt)
+                             else f"v0={analysis.v0:.4g} m/s"), analysis.dt,
+                   _finite_or_zero(getattr(analysis, "v0_sd", 0.0)))
+
+
+def _finite_or_zero(x):
+    x = float(x or 0.0)
+    return x if math.isfinite(x) and x > 0 else 0.0
 
 
 def _loading_exponent(t, F, x, tM):

@@ -20,7 +20,17 @@ This module measures the correlation and corrects for it:
   parameter (sandwich over scaled covariance) and the **effective number of
   residuals** :math:`N_\mathrm{eff} = N/\bar I` (:math:`\bar I` the geometric
   mean inflation, at most :math:`N`): the number of independent residuals that
-  would carry the same information about the parameters.
+  would carry the same information about the parameters;
+* :func:`hac` is the heteroscedasticity-and-autocorrelation-consistent
+  (Newey--West) sandwich :math:`A\hat S A` from the *empirical* products of the
+  scores :math:`v_t = J_t r_t` within each segment, Bartlett weights and
+  Andrews' (1991) AR(1) plug-in bandwidth, with the fixed-b critical values of
+  Kiefer & Vogelsang (2005) (:func:`fixed_b_quantile`): it needs no model of the
+  noise, so it follows a ringing that decays over the contact (not stationary,
+  which the AR model assumes).  A few lines of numpy: statsmodels'
+  ``cov_hac`` computes the same :math:`\hat S` but not the fixed-b quantiles,
+  the per-trace segments or the bandwidth rule on a sandwich of a non-linear
+  fit's Jacobian, and would be a new dependency.
 """
 
 from __future__ import annotations
@@ -30,7 +40,8 @@ import math
 import numpy as np
 from scipy.linalg import solve_toeplitz
 
-__all__ = ["ar_model", "sandwich", "residual_diagnostics"]
+__all__ = ["ar_model", "ar_loglik", "sandwich", "hac", "fixed_b_quantile",
+           "residual_diagnostics"]
 
 #: Largest AR order tried.
 MAX_AR_ORDER = 4
@@ -233,3 +244,141 @@ def residual_diagnostics(r, segments, nvarys, J=None, scale=None):
         out["n_eff"] = float(min(N, N / gm)) if gm > 0 else float(N)
         out["_cov_eff"], out["_cov_white"] = cov, white
     return out
+
+
+def _andrews_bandwidth(V, segs):
+    r"""Andrews' (1991) AR(1) plug-in bandwidth of the Bartlett kernel,
+    :math:`L = 1.1447\,(\hat\alpha(1)\,N)^{1/3}` with
+    :math:`\hat\alpha(1) = \sum_a 4\rho_a^2\sigma_a^4/((1-\rho_a)^6(1+\rho_a)^2)
+    / \sum_a \sigma_a^4/(1-\rho_a)^4` over the score components :math:`a`
+    (AR(1) coefficients :math:`\rho_a` pooled over the segments, capped at 0.97)."""
+    num = den = 0.0
+    for a in range(V.shape[1]):
+        x0 = np.concatenate([V[s][:-1, a] for s in segs])
+        x1 = np.concatenate([V[s][1:, a] for s in segs])
+        d = float(np.dot(x0, x0))
+        if not d > 0:
+            continue
+        rho = float(np.clip(np.dot(x0, x1) / d, -0.97, 0.97))
+        s2 = float(np.mean((x1 - rho * x0) ** 2))
+        num += 4 * rho * rho * s2 * s2 / ((1 - rho) ** 6 * (1 + rho) ** 2)
+        den += s2 * s2 / (1 - rho) ** 4
+    n = min(s.stop - s.start for s in segs)
+    alpha = num / den if den > 0 else 0.0
+    return float(1.1447 * (alpha * n) ** (1.0 / 3.0))
+
+
+def hac(J, r, segments=None, bandwidth=None):
+    r"""Newey--West (HAC) sandwich covariance of a least-squares estimate.
+
+    :math:`C = A\hat S A\,N/(N-p)` with :math:`A = (J^TJ)^{-1}` and
+    :math:`\hat S = \sum_{\mathrm{seg}}\sum_{|k|\le L} (1 - |k|/(L+1))
+    \sum_t v_t v_{t+k}^T`, :math:`v_t = J_t^T r_t` (the scores), lags taken
+    inside each segment only (one per trace).
+
+    Parameters
+    ----------
+    J : ndarray (N, p)
+        Jacobian of the weighted residuals at the solution.
+    r : ndarray (N,)
+        Weighted residuals at the solution.
+    segments : list of slice, optional
+        Contiguous parts (default: the whole vector).
+    bandwidth : float, optional
+        Truncation lag :math:`L` [samples]; default Andrews' AR(1) plug-in,
+        at most half of the shortest segment.
+
+    Returns
+    -------
+    cov : ndarray (p, p)
+    info : dict
+        ``bandwidth`` (:math:`L`), ``b`` (:math:`L/n`, :math:`n` the shortest
+        segment: the fixed-b ratio of :func:`fixed_b_quantile`).
+    """
+    J = np.asarray(J, float)
+    r = np.asarray(r, float)
+    N, p = J.shape
+    segs = _segments(N, segments)
+    V = J * r[:, None]
+    n = min(s.stop - s.start for s in segs)
+    L = _andrews_bandwidth(V, segs) if bandwidth is None else float(bandwidth)
+    L = float(min(max(L, 0.0), 0.5 * n))
+    S = V.T @ V
+    for k in range(1, int(math.floor(L)) + 1):
+        w = 1.0 - k / (L + 1.0)
+        G = np.zeros((p, p))
+        for s in segs:
+            Vs = V[s]
+            if Vs.shape[0] > k:
+                G += Vs[:-k].T @ Vs[k:]
+        S += w * (G + G.T)
+    A = np.linalg.pinv(J.T @ J, rcond=1e-15)
+    fac = N / (N - p) if N > p else math.inf
+    return fac * (A @ S @ A), {"bandwidth": L, "b": L / n if n else 0.0}
+
+
+def fixed_b_quantile(b, level=0.95, dof=None):
+    r"""Critical value of a HAC t-ratio (Bartlett kernel) with bandwidth ratio
+    :math:`b = L/n` (Kiefer & Vogelsang 2005):
+    :math:`c_{0.975}(b) = 1.96 + 2.9694 b + 0.4160 b^2 - 0.5324 b^3` (two-sided
+    95 %); other levels scale the normal (or, with ``dof``, Student t) quantile
+    by :math:`c_{0.975}(b)/1.96`, an approximation.
+
+    Parameters
+    ----------
+    b : float
+        Bandwidth over sample size, in [0, 1].
+    level : float, optional
+        Two-sided level in (0, 1).
+    dof : float, optional
+        Degrees of freedom of the base t quantile (default: normal).
+    """
+    from scipy import stats
+    b = float(min(max(b, 0.0), 1.0))
+    ratio = (1.96 + 2.9694 * b + 0.4160 * b * b - 0.5324 * b ** 3) / 1.96
+    base = (stats.norm.ppf(0.5 + 0.5 * level) if dof is None
+            else stats.t.ppf(0.5 + 0.5 * level, max(dof, 1.0)))
+    return float(base * ratio)
+
+
+def ar_loglik(r, segments=None, max_order=MAX_AR_ORDER):
+    r"""Exact Gaussian log-likelihood of residuals under their AR model
+    (:func:`ar_model`, Yule--Walker, order by BIC), the variance at its maximum.
+
+    :math:`-2\ln L = N\ln\hat\sigma^2 + \sum_{\mathrm{seg}}\ln|R_\mathrm{seg}| + N`
+    with :math:`R` the AR autocorrelation (Toeplitz per segment) and
+    :math:`\hat\sigma^2 = \sum r^T R^{-1} r / N` -- without the constant
+    :math:`N\ln 2\pi`, so that with white residuals it is lmfit's
+    :math:`N\ln(\chi^2/N)` (+ N).
+
+    Parameters
+    ----------
+    r : array_like
+        Weighted residuals.
+    segments : list of slice, optional
+    max_order : int, optional
+
+    Returns
+    -------
+    m2ll : float
+        :math:`-2\ln L - N` (the term that replaces :math:`N\ln(\chi^2/N)`).
+    order : int
+        The AR order (parameters the noise model adds to the criterion).
+    """
+    from scipy.linalg import cho_factor, cho_solve, toeplitz
+    r = np.asarray(r, float)
+    segs = _segments(r.size, segments)
+    ar = ar_model(r, segs, max_order)
+    phi = ar["phi"]
+    quad = logdet = 0.0
+    for s in segs:
+        x = r[s]
+        if phi.size == 0:
+            quad += float(np.dot(x, x))
+            continue
+        R = toeplitz(ar_autocorr(phi, x.size - 1))
+        c = cho_factor(R, lower=True)
+        quad += float(np.dot(x, cho_solve(c, x)))
+        logdet += 2.0 * float(np.sum(np.log(np.diag(c[0]))))
+    N = r.size
+    return float(N * math.log(max(quad, 1e-300) / N) + logdet), int(phi.size)

@@ -165,6 +165,7 @@ class FitResult(Display):
     _J: object = field(default=None, repr=False)
     _segments: object = field(default=None, repr=False)
     _cov_eff: object = field(default=None, repr=False)
+    _cov_alt: object = field(default=None, repr=False)
     _separation: str = field(default="force", repr=False)
     _title: str = field(default="", repr=False)
     _units: dict = field(default_factory=dict, repr=False)

@@ -47,7 +47,7 @@ import time
 import numpy as np
 from scipy import signal, stats
 
-from .diagnostics import ar_model, residual_diagnostics
+from .diagnostics import ar_model, fixed_b_quantile, hac, residual_diagnostics
 from .engine import _Engine, _FitStopped, _fwd
 
 __all__ = ["compute_intervals"]
@@ -73,19 +73,65 @@ def _quantile(level, dof):
     return float(stats.t.ppf(0.5 + 0.5 * level, max(dof, 1.0)))
 
 
-def _covariance_part(res):
-    """Diagnostics with the sandwich covariance (internal coordinates)."""
+#: Covariance estimators of the ``"covariance"`` intervals (``estimator=``).
+ESTIMATORS = ("ar", "hac")
+#: The default estimator (chosen by the recovery study, docs/identification.md §8).
+DEFAULT_ESTIMATOR = "ar"
+
+
+def _v0_gradient(res):
+    """d u / d v0_j (internal coordinates) of every trace j with a stated v0
+    standard uncertainty: the implicit-function derivative of the least-squares
+    solution, -(J^T J)^-1 J^T dr/dv0_j, dr/dv0_j by central differences (two
+    residual evaluations per trace).  Returns [(j, sd_j, grad)]."""
+    prob = res._problem
+    if prob is None or res._J is None:
+        return []
+    out = []
+    A = np.linalg.pinv(res._J.T @ res._J, rcond=1e-15)
+    row = res._eng.natural(res._u)
+    for j, d in enumerate(prob.ds):
+        sd = float(getattr(d, "v0_sd", 0.0) or 0.0)
+        if not (sd > 0 and math.isfinite(sd)):
+            continue
+        h = 1e-4 * abs(d.v0)
+        rr = []
+        for dv in (h, -h):
+            ds = list(prob.ds)
+            ds[j] = dataclasses.replace(d, v0=d.v0 + dv)
+            pj = object.__new__(type(prob))
+            pj.__dict__.update(prob.__dict__)
+            pj.ds = ds
+            pj.v0 = np.array([x.v0 for x in ds])
+            rr.append(pj.evaluate([row])[0])
+        dr = (rr[0] - rr[1]) / (2 * h)
+        if not np.all(np.isfinite(dr)):
+            continue
+        out.append((j, sd, -A @ (res._J.T @ dr)))
+    return out
+
+
+def _covariance_part(res, estimator=None):
+    """Diagnostics with the sandwich covariances (internal coordinates): the AR-model
+    sandwich and the HAC (Newey-West) one, plus the v0 term; ``res._cov_eff`` is that
+    of ``estimator`` (default :data:`DEFAULT_ESTIMATOR`)."""
+    estimator = DEFAULT_ESTIMATOR if estimator is None else estimator
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {', '.join(map(repr, ESTIMATORS))}, got "
+                         f"{estimator!r}")
     scale = res.redchi if res.scale_covar else 1.0
+    p = res.nvarys
+    covs = {}
     if res._J is None or not math.isfinite(scale):
         dg = residual_diagnostics(res.residual, res._segments, res.nvarys)
-        res._cov_eff = np.full((res.nvarys, res.nvarys), np.nan)
+        covs = {e: np.full((p, p), np.nan) for e in ESTIMATORS}
     else:
         dg = residual_diagnostics(res.residual, res._segments, res.nvarys, res._J, scale)
         cov = dg.pop("_cov_eff")
-        dg.pop("_cov_white", None)
+        white = dg.pop("_cov_white", None)
         # the residual variance of correlated noise: E chi2 = N s - tr(H Sigma) ~ s (N -
         # sum of the inflations), not s (N - p): the fit absorbs more of correlated noise
-        N, p = res.ndata, res.nvarys
+        N = res.ndata
         # never narrower than lmfit's scaled covariance (a chance negative correlation)
         infl = np.asarray(dg["inflation"], float)
         up = np.sqrt(np.where(infl < 1.0, 1.0 / infl, 1.0))
@@ -96,14 +142,70 @@ def _covariance_part(res):
             fac = (N - p) / max(N - absorbed, 0.2 * N)
             cov = cov * fac
             dg["variance_correction"] = float(fac)
-        res._cov_eff = cov
+        covs["ar"] = cov
+        if res._segments is not None and res.residual.size > p:
+            ch, info = hac(res._J, res.residual, res._segments)
+            d_w = np.diag(white)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ih = np.where(d_w > 0, np.diag(ch) / d_w, 1.0)
+            info["inflation"] = [float(x) if math.isfinite(x) else 1.0 for x in ih]
+            dg["hac"] = info
+        else:                       # not a time series: the HAC is the white covariance
+            ch = white
+            dg["hac"] = {"bandwidth": 0.0, "b": 0.0, "inflation": [1.0] * p}
+        covs["hac"] = ch
     dg.setdefault("inflation", [math.nan] * res.nvarys)
     dg["dof_eff"] = float(max(dg["n_eff"] - res.nvarys, 1.0))
+    # the impact velocity's standard uncertainty (v0 fixed in the fit): propagated
+    try:
+        grads = _v0_gradient(res) if res._J is not None else []
+    except (ValueError, RuntimeError, ArithmeticError):
+        grads = []
+    if grads:
+        extra = sum(sd * sd * np.outer(g, g) for _, sd, g in grads)
+        covs = {e: c + extra for e, c in covs.items()}
+        # v0_sd [m/s] per trace; the variance added on the internal scale of each parameter
+        dg["v0_propagated"] = {"sd": {f"trace {j}": sd for j, sd, _ in grads},
+                               "variance": {s.name: float(extra[k, k])
+                                            for k, s in enumerate(res._eng.var)}}
+    dg["covariance_estimator"] = estimator
+    res._cov_alt = covs
+    res._cov_eff = covs[estimator]
     res.diagnostics = dg
 
 
+def _scale(res, level):
+    """(quantile, per-parameter variance factor over s^2 (J^T J)^-1_kk) of the
+    intervals of the current estimator (used by the profile threshold and the
+    bootstrap as well as the covariance intervals)."""
+    dg = res.diagnostics
+    p = res.nvarys
+    if dg.get("covariance_estimator") == "hac":
+        h = dg["hac"]
+        q = fixed_b_quantile(h["b"], level, dof=max(res.ndata - p, 1.0))
+        fac = list(h["inflation"])
+    else:
+        q = _quantile(level, dg["dof_eff"])
+        c = dg.get("variance_correction", 1.0)
+        fac = [(x if math.isfinite(x) else 1.0) * c for x in dg["inflation"]]
+    for k, f in enumerate(_v0_share(res)):
+        if 0.0 < f < 1.0:
+            fac[k] /= (1.0 - f)
+    return q, fac
+
+
+def _v0_share(res):
+    """The share of the propagated v0 variance in each parameter's variance."""
+    var = res.diagnostics.get("v0_propagated", {}).get("variance", {})
+    out = []
+    for k, s in enumerate(res._eng.var):
+        c = res._cov_eff[k, k]
+        out.append(float(var.get(s.name, 0.0) / c) if c > 0 else 0.0)
+    return out
+
+
 def _cov_intervals(res, level):
-    q = _quantile(level, res.diagnostics["dof_eff"])
+    q, _ = _scale(res, level)
     out = {}
     for k, s in enumerate(res._eng.var):
         sd = math.sqrt(res._cov_eff[k, k]) if res._cov_eff[k, k] >= 0 else math.nan
@@ -167,14 +269,13 @@ def _needs_problem(res, method):
 def _profile(res, level, deadline, max_points=12):
     _needs_problem(res, "profile")
     prob = res._problem
-    q = _quantile(level, res.diagnostics["dof_eff"])
+    q, fac = _scale(res, level)
     s2 = res.redchi if res.scale_covar else 1.0
     out, flags = {}, {}
     for k, s in enumerate(res._eng.var):
-        infl = res.diagnostics["inflation"][k]
-        infl = infl if math.isfinite(infl) else 1.0
-        # the same scale as the covariance intervals: inflation and variance correction
-        thr = s2 * infl * res.diagnostics.get("variance_correction", 1.0) * q * q
+        # the same scale as the covariance intervals (inflation and variance correction,
+        # or the HAC inflation and fixed-b quantile; the v0 share)
+        thr = s2 * fac[k] * q * q
         sd = math.sqrt(res._cov_eff[k, k]) if res._cov_eff[k, k] > 0 else math.nan
         lb, ub = res._eng.lb[k], res._eng.ub[k]
         span = ub - lb if math.isfinite(ub - lb) else 10.0
@@ -278,10 +379,15 @@ def _bootstrap(res, level, deadline, n_boot=200, seed=None):
     # the bootstrap spread on the internal scale, with the t quantile and the
     # variance correction of the covariance: percentiles of a few dozen refits
     # under-cover (measured: 86 % at 95 % with white noise and 50 refits)
-    q = _quantile(level, res.diagnostics["dof_eff"])
+    q, _ = _scale(res, level)
     c = math.sqrt(res.diagnostics.get("variance_correction", 1.0))
+    if res.diagnostics.get("covariance_estimator") == "hac":
+        c = 1.0
+    v0 = res.diagnostics.get("v0_propagated", {}).get("variance", {})
     for k, s in enumerate(res._eng.var):
         sd = float(np.std(U[:, k], ddof=1)) * c
+        # the v0 term is not in the refits: added in quadrature
+        sd = math.sqrt(sd * sd + v0.get(s.name, 0.0))
         lo = max(res._u[k] - q * sd, res._eng.lb[k])
         hi = min(res._u[k] + q * sd, res._eng.ub[k])
         out[s.name] = (_nat(res, k, lo), _nat(res, k, hi))
@@ -481,21 +587,36 @@ def _combinations(res, C):
     return out
 
 
-def compute_intervals(res, method="covariance", level=0.95, *, timeout=None, **options):
+def compute_intervals(res, method="covariance", level=0.95, *, timeout=None, estimator=None,
+                      **options):
     """Fill ``res.intervals``, ``interval_method``, ``level``, ``flags``,
     ``combinations`` (and ``diagnostics``) by ``method``; see the module
     docstring.  ``options``: ``n_boot``, ``seed`` (bootstrap); ``walkers``,
     ``steps``, ``burn``, ``seed`` (mcmc); ``max_points`` (profile);
-    ``timeout`` [s] of the whole computation."""
-    if not res.diagnostics or "dof_eff" not in res.diagnostics:
-        _covariance_part(res)
+    ``timeout`` [s] of the whole computation; ``estimator`` (``"ar"`` or
+    ``"hac"``, default the result's current one) the covariance that scales
+    the covariance and profile intervals and the bootstrap."""
+    if not res.diagnostics or "dof_eff" not in res.diagnostics or res._cov_alt is None:
+        _covariance_part(res, estimator)
+    elif estimator is not None and estimator != res.diagnostics.get("covariance_estimator"):
+        if estimator not in ESTIMATORS:
+            raise ValueError(f"estimator must be one of {', '.join(map(repr, ESTIMATORS))}, "
+                             f"got {estimator!r}")
+        res._cov_eff = res._cov_alt[estimator]
+        res.diagnostics["covariance_estimator"] = estimator
     deadline = None if timeout is None else time.monotonic() + float(timeout)
     dg = res.diagnostics
     corr = (f"AR({dg['ar_order']}) residual model, N_eff = {dg['n_eff']:.4g} of {res.ndata}"
             if res._segments is not None else "independent residuals")
+    if dg.get("covariance_estimator") == "hac":
+        corr = (f"HAC Newey-West, Bartlett bandwidth {dg['hac']['bandwidth']:.3g} samples, "
+                f"fixed-b quantile (b = {dg['hac']['b']:.3g})")
+    if dg.get("v0_propagated"):
+        corr += "; v0 uncertainty propagated"
     if method == "covariance":
         iv, extra = _cov_intervals(res, level)
-        desc = f"covariance (sandwich, {corr}; t on {dg['dof_eff']:.4g} dof)"
+        desc = (f"covariance (sandwich, {corr}; t on {dg['dof_eff']:.4g} dof)"
+                if dg.get("covariance_estimator") != "hac" else f"covariance ({corr})")
     elif method == "profile":
         iv, extra = _profile(res, level, deadline, **options)
         desc = f"profile likelihood (threshold scaled for the {corr})"

@@ -119,7 +119,9 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
               models: Literal["all"] | Sequence[Any] | None = "all",
               methods: Sequence[str] = ("covariance", "profile", "bootstrap"),
               level: float = 0.95, n_boot: int = 100, fit_timeout: float = 60.0,
-              select_options: Mapping[str, Any] | None = None) -> dict[str, Any]:
+              select_options: Mapping[str, Any] | None = None,
+              estimators: Sequence[str] = ("ar", "hac"),
+              interval_timeout: float | None = None) -> dict[str, Any]:
     """One replicate of the recovery study.
 
     Parameters
@@ -138,8 +140,13 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         Bootstrap refits.
     fit_timeout : float, optional
         Time budget of each fit [s].
+    interval_timeout : float, optional
+        Time budget of each interval computation [s] (default ``10 fit_timeout``).
     select_options : dict, optional
         Passed to :func:`select`.
+    estimators : sequence of str, optional
+        Covariance estimators (``"ar"``, ``"hac"``) each method is evaluated
+        with, on the same fit: keys ``method`` (``"ar"``) and ``method_hac``.
 
     Returns
     -------
@@ -147,8 +154,10 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         ``family``, ``noise``, ``seed``, ``truth``, ``redchi``, ``rho1``,
         ``n_eff``; ``selection`` (``best``, ``best_raw`` (independent-residual
         AICc), ranking names, ``ok`` / ``ok_raw``: the true family or one that
-        contains it); ``intervals`` (method -> {param: [lo, hi]}), ``covered``
-        (method -> {param: bool}), ``seconds`` (method -> time).
+        contains it; ``picks``: the model named by each criterion -- ``aicc``
+        with N_eff, ``aicc_raw``, ``aicc_ar``, ``bic_ar`` -- with ``ok``);
+        ``intervals`` (method -> {param: [lo, hi]}), ``covered`` (method ->
+        {param: bool}), ``seconds`` (method -> time).
     """
     from .fitting import fit
     from .selection import contains, select
@@ -160,15 +169,10 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     if models is not None:
         sel = select(an, models, linearity=False, timeout=fit_timeout * 8,
                      **(select_options or {}))
-        # the same fits ranked by the criteria of independent residuals
+        picks = {c: _pick(sel.ranking, c) for c in ("aicc", "aicc_raw", "aicc_ar", "bic_ar")}
+        picks["aicc"] = sel.best
+        best_raw = picks["aicc_raw"]
         raw = sorted(sel.ranking, key=lambda r: r["aicc_raw"])
-        best_raw = raw[0]["model"]
-        for r in raw[1:]:
-            if r["aicc_raw"] - raw[0]["aicc_raw"] < 2 and contains(raw[0]["model"], r["model"]):
-                best_raw = min((x for x in raw if x["aicc_raw"] - raw[0]["aicc_raw"] < 2 and
-                                contains(raw[0]["model"], x["model"])),
-                               key=lambda x: x["nvarys"])["model"]
-                break
 
         def ok(name):
             return bool(name == family or contains(name, family))
@@ -178,7 +182,8 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
                             "ok_top_raw": ok(raw[0]["model"]),
                             "ranking": [r["model"] for r in sel.ranking],
                             "delta": [r["delta"] for r in sel.ranking],
-                            "n_eff": sel.n_eff, "reason": sel.reason}
+                            "n_eff": sel.n_eff, "reason": sel.reason,
+                            "picks": {c: {"best": b, "ok": ok(b)} for c, b in picks.items()}}
         res = sel.fits.get(family)
         out["seconds"]["select"] = time.monotonic() - t0
     if res is None:
@@ -187,18 +192,56 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         out["seconds"]["fit"] = time.monotonic() - t0
     out.update(redchi=res.redchi, rho1=res.diagnostics["rho1"], n_eff=res.diagnostics["n_eff"],
                fitted={k: res.params[k] for k in truth}, success=bool(res.success))
-    for meth in methods:
+    out["hac"] = {k: v for k, v in res.diagnostics.get("hac", {}).items() if k != "inflation"}
+    out["linear"] = _linearisation(res, truth)
+    for meth, est in [(m, e) for m in methods for e in estimators]:
+        key = meth if est == "ar" else f"{meth}_{est}"
         t0 = time.monotonic()
         opts = {"n_boot": n_boot, "seed": seed} if meth == "bootstrap" else {}
         if meth == "mcmc":
             opts = {"seed": seed}
         try:
-            iv = res.conf_interval(meth, level, timeout=fit_timeout * 10, **opts)
+            iv = res.conf_interval(meth, level, estimator=est, **opts,
+                                   timeout=fit_timeout * 10 if interval_timeout is None
+                                   else interval_timeout)
         except (ValueError, RuntimeError) as exc:
-            out["intervals"][meth] = str(exc)
+            out["intervals"][key] = str(exc)
             continue
-        out["seconds"][meth] = time.monotonic() - t0
-        out["intervals"][meth] = {k: list(iv[k]) for k in truth}
-        out["covered"][meth] = {k: bool(iv[k][0] <= v <= iv[k][1]) for k, v in truth.items()}
-        out["flags"][meth] = {k: v for k, v in res.flags.items() if k in truth}
+        out["seconds"][key] = time.monotonic() - t0
+        out["intervals"][key] = {k: list(iv[k]) for k in truth}
+        out["covered"][key] = {k: bool(iv[k][0] <= v <= iv[k][1]) for k, v in truth.items()}
+        out["flags"][key] = {k: v for k, v in res.flags.items() if k in truth}
     return out
+
+
+def _linearisation(res, truth):
+    """What a covariance estimator needs, to evaluate others offline on the same
+    replicate: the Jacobian, residuals, segments, internal solution and truth."""
+    from .engine import _inv
+    if res._J is None:
+        return None
+    eng = res._eng
+    u_true = {}
+    for s in eng.var:
+        if s.name in truth:
+            try:
+                u_true[s.name] = _inv(s.transform, truth[s.name] / s.scale, s.name)
+            except ValueError:
+                u_true[s.name] = math.nan
+    return {"J": np.asarray(res._J).round(10).tolist(),
+            "r": np.asarray(res.residual).round(10).tolist(),
+            "segments": [[sg.start, sg.stop] for sg in (res._segments or [])],
+            "names": [s.name for s in eng.var], "u": [float(x) for x in res._u],
+            "lb": [float(x) for x in eng.lb], "ub": [float(x) for x in eng.ub],
+            "u_true": u_true, "redchi": float(res.redchi), "ndata": int(res.ndata)}
+
+
+def _pick(ranking, criterion):
+    """The model :func:`select` would name with ``criterion`` on these rows (the
+    same nesting rule)."""
+    import copy
+
+    from .selection import _rank, _reason
+    rows = copy.deepcopy(ranking)
+    _rank(rows, criterion)
+    return _reason(rows, criterion)[0]

@@ -93,7 +93,7 @@ def contains(big, small):
     return _CONTAINS.get(_base(big), {}).get(_base(small))
 
 
-_CRITERIA = ("aicc", "aic", "bic")
+_CRITERIA = ("aicc", "aic", "bic", "aicc_ar", "bic_ar")
 
 
 from .._display import Display  # noqa: E402  (short repr, HTML table: issue 18)
@@ -223,7 +223,21 @@ def _row(name, fam, r):
             "redchi": r.redchi, "aic_raw": r.aic, "aicc_raw": r.aicc, "bic_raw": r.bic,
             "rho1": dg.get("rho1", math.nan), "durbin_watson": dg.get("durbin_watson", math.nan),
             "n_eff": dg.get("n_eff", math.nan), "success": bool(r.success),
-            "flags": sorted({f"{k}: {v[0]}" for k, v in r.flags.items()})}
+            "flags": sorted({f"{k}: {v[0]}" for k, v in r.flags.items()}),
+            **_ar_criteria(r)}
+
+
+def _ar_criteria(r):
+    """``aicc_ar``, ``bic_ar``: the criteria of the exact Gaussian likelihood of the
+    residuals under their own AR(q) model (k = p + q parameters)."""
+    from .diagnostics import ar_loglik
+    N = r.ndata
+    if r._segments is None or N < 4:
+        return {"aicc_ar": r.aicc, "bic_ar": r.bic, "ar_order": 0}
+    m2ll, q = ar_loglik(r.residual, r._segments)
+    k = r.nvarys + q
+    aicc = m2ll + 2 * k + (2.0 * k * (k + 1) / (N - k - 1) if N > k + 1 else math.inf)
+    return {"aicc_ar": float(aicc), "bic_ar": float(m2ll + k * math.log(N)), "ar_order": q}
 
 
 def _criteria(rows, N, n_eff):
@@ -310,8 +324,10 @@ def select(data, models="all", *, g="data", criterion="aicc", effective_n=True,
         Gravity during contact: each trace's own (default), each family also
         with ``g = 0`` (``"both"``: candidates ``"<family>, g=0"``), or one
         value [m/s^2] for all traces.
-    criterion : {"aicc", "aic", "bic"}
-        Ranking criterion (default AICc).
+    criterion : {"aicc", "aic", "bic", "aicc_ar", "bic_ar"}
+        Ranking criterion (default AICc).  ``"aicc_ar"``/``"bic_ar"``: from the
+        exact likelihood of each candidate's residuals under their own AR model
+        (its order counted as parameters; ``effective_n`` does not apply).
     effective_n : bool, optional
         Use the effective number of residuals in the criteria (default
         True; see the module docstring).
