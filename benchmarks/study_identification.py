@@ -87,6 +87,15 @@ def run(args):
     out.parent.mkdir(parents=True, exist_ok=True)
     seen = _done(out)
     cells = list(itertools.product(args.family, args.noise))
+    if args.cells:
+        cells = []
+        for c in args.cells:
+            fam, _, noise = c.partition(":")
+            if fam not in recovery.TRUTHS or noise not in recovery.NOISES:
+                raise SystemExit(f"--cells {c!r}: expected FAMILY:NOISE with FAMILY in "
+                                 f"{', '.join(recovery.TRUTHS)} and NOISE in "
+                                 f"{', '.join(recovery.NOISES)}")
+            cells.append((fam, noise))
     models = None if args.models == ["none"] else (
         "all" if args.models == ["all"] else args.models)
     t_start = time.monotonic()
@@ -243,6 +252,8 @@ def main(argv=None):
                     choices=list(recovery.TRUTHS))
     ap.add_argument("--noise", nargs="+", default=list(recovery.NOISES),
                     choices=list(recovery.NOISES))
+    ap.add_argument("--cells", nargs="+", default=None,
+                    help="FAMILY:NOISE cells instead of --family x --noise")
     ap.add_argument("--methods", nargs="+", default=["covariance", "bootstrap"],
                     choices=["covariance", "profile", "bootstrap", "mcmc"],
                     help="interval methods (default covariance and bootstrap: the profile "
