@@ -68,9 +68,12 @@ def run_both(cases, separation):
 
 
 def _pool():
+    """Two worker processes for the references -- none in a pytest-xdist worker
+    (``-n``): the xdist workers already occupy the cores, and forking a process
+    that runs execnet's threads risks a deadlock."""
     global _POOL
     if _POOL is None:
-        n = min(2, os.cpu_count() or 1)
+        n = 1 if os.environ.get("PYTEST_XDIST_WORKER") else min(2, os.cpu_count() or 1)
         if n > 1:
             _POOL = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"))
         else:

@@ -281,7 +281,7 @@ def test_readme_quick_start_has_two_commands_and_ci_runs_them():
     assert len(cmds) == 2, cmds
     assert cmds[0].startswith("python3 -m venv .venv") and "viscoimpact simulate" in cmds[0]
     assert cmds[1] == ("python3 -m venv .venv && .venv/bin/pip install -q -e '.[test]' "
-                       "&& .venv/bin/python -m pytest -q")
+                       "&& .venv/bin/python -m pytest -q -n auto")
     ci = ROOT / ".ci" / "run"
     if not ci.exists():
         pytest.skip(".ci/run not available")
