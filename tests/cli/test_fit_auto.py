@@ -203,11 +203,22 @@ def test_rig_fits_an_lvm_recording_with_v0_from_the_record(tmp_path, capsys):
     assert o["best"] == o["ranking"][0]["model"] == "standard-solid"
     truth = {"k0": model.k0, "rho": model.kinf / model.k0, "tau": model.tau}
     assert all(_covers(o, truth).values()), (o["intervals"], truth)
+    # the record's v0 uncertainty is carried into the intervals, and said so
+    vp = o["v0_propagated"]
+    assert vp["sd"] == {"trace 0": pytest.approx(v["v0_sd"])}
+    assert "v0 uncertainty propagated" in o["interval_method"]
+    assert set(vp["share"]) == set(o["intervals"]) and all(0 <= f < 1 for f in
+                                                            vp["share"].values())
     # --window: the first contact only, the same fit
     c0 = tr.contacts[0]
     w = run_json(capsys, ["fit", path, "--rig", tmp_path / "rig.toml", "--model",
                           "standard-solid", "--window", c0.start - 2e-3, c0.end + 2e-3])
     assert w["fit"]["params"]["k0"] == pytest.approx(o["fit"]["params"]["k0"], rel=0.02)
+    # --covariance hac: the Newey-West intervals, stated
+    h = run_json(capsys, ["fit", path, "--rig", tmp_path / "rig.toml", "--model",
+                          "standard-solid", "--covariance", "hac"])
+    assert h["interval_method"].startswith("covariance (HAC Newey-West")
+    assert h["intervals"]["k0"] != o["intervals"]["k0"]
     # options of a plain trace do not apply to a recording
     rc, out, err = run(capsys, ["fit", path, "--rig", tmp_path / "rig.toml", "--polarity", "-1"])
     assert rc == 2 and err.count("\n") == 1 and "--polarity does not apply with --rig" in err

@@ -194,3 +194,23 @@ def test_v0_uncertainty_is_propagated_like_refits():
     lo, hi = res.intervals["k0"]
     # a 1 % v0 error dominates k0 (its noise error: ~0.6 %): the interval twice as wide
     assert math.log(hi / lo) > 1.5 * math.log(hi0 / lo0)
+
+
+def test_ar_loglik_is_the_exact_gaussian_likelihood():
+    rng = np.random.default_rng(8)
+    r = _ar1(rng, 1, 120, 0.6)[0]
+    m2ll, q = diagnostics.ar_loglik(r)
+    ar = diagnostics.ar_model(r)
+    assert q == ar["order"] >= 1
+    R = toeplitz(diagnostics.ar_autocorr(ar["phi"], r.size - 1))
+    s2 = float(r @ np.linalg.solve(R, r)) / r.size
+    ll = stats.multivariate_normal(np.zeros(r.size), s2 * R).logpdf(r)
+    # -2 ln L = m2ll + N + N ln(2 pi)
+    assert -2 * ll == pytest.approx(m2ll + r.size * (1 + math.log(2 * math.pi)), rel=1e-9)
+    # white residuals: lmfit's N ln(chi2 / N)
+    w = rng.standard_normal(200)
+    m2w, qw = diagnostics.ar_loglik(w)
+    assert qw == 0 and m2w == pytest.approx(200 * math.log(float(w @ w) / 200), rel=1e-12)
+    # two segments: the sum of their log-determinants, one variance
+    m2s, _ = diagnostics.ar_loglik(np.r_[r, r], [slice(0, 120), slice(120, 240)])
+    assert m2s == pytest.approx(2 * m2ll, rel=1e-9)

@@ -12,7 +12,8 @@ every fitted parameter of the model named, at ``level``, by ``interval_method``;
 ``flags`` (``{param: [text]}``: at a bound, not identifiable), ``combinations``
 (what the data fix of correlated parameters), ``fixed`` (``{param: value}``,
 not fitted), ``linearity`` (the test's object or null) and ``linearity_verdict``;
-``v0`` (per file: value, sd, route); ``fit`` (the full result of the model named,
+``v0`` (per file: value, sd, route); ``v0_propagated`` (null, or the v0 sd of each
+trace and its share of each parameter's variance: propagated into the intervals); ``fit`` (the full result of the model named,
 :meth:`FitResult.to_dict`); ``failed`` (candidates that could not be fitted).
 """
 
@@ -87,6 +88,7 @@ def result_object(outcome):
         linearity=None if outcome["linearity"] is None else outcome["linearity"].to_dict(),
         linearity_verdict=_verdict(outcome),
         v0=[dict(s) for s in outcome["sources"]],
+        v0_propagated=res.diagnostics.get("v0_propagated"),
         fit=res.to_dict())
     return json_value(_plain(obj))
 
@@ -113,6 +115,11 @@ def _text(outcome):
     if sel is not None:
         out += [str(sel), "", f"[[Best model: {sel.best}]]"]
     out.append(res.report())
+    v0p = res.diagnostics.get("v0_propagated")
+    if v0p:
+        out.append("v0 standard uncertainty propagated into the intervals (v0 is fixed in the "
+                   "fit; its share of each variance): " + ", ".join(
+                       f"{k} {100 * f:.3g} %" for k, f in v0p.get("share", {}).items()))
     if sel is None and (outcome["linearity"] is not None or len(outcome["files"]) > 1):
         # (a selection prints its linearity verdict in its own summary)
         out += ["", "[[Linearity across drop heights]]", "    " + _verdict(outcome)]

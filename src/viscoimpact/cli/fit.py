@@ -106,8 +106,11 @@ def add_parser(subparsers):
                    help="search parameter NAME within [LO, HI] (repeatable)")
     m.add_argument("--start", action="append", default=None, metavar="NAME=VALUE",
                    help="starting value of parameter NAME (repeatable)")
-    m.add_argument("--criterion", choices=("aicc", "bic", "aic"), default="aicc",
-                   help="ranking criterion of several models (default aicc)")
+    m.add_argument("--criterion", choices=("aicc", "bic", "aic", "aicc_ar", "bic_ar"),
+                   default="aicc",
+                   help="ranking criterion of several models (default aicc, on the effective "
+                        "number of residuals; aicc_ar, bic_ar: from the likelihood of the "
+                        "residuals under their AR model)")
     m.add_argument("--g0-candidates", action="store_true",
                    help="with several models: also fit each with g = 0 during contact "
                         "(candidates '<model>, g=0')")
@@ -131,6 +134,10 @@ def add_parser(subparsers):
     i = ft.add_argument_group("intervals")
     i.add_argument("--interval", choices=("covariance", "profile", "bootstrap", "mcmc"),
                    default="covariance", help="interval method (default covariance)")
+    i.add_argument("--covariance", choices=("ar", "hac"), default=None,
+                   help="covariance estimator of the intervals: ar (sandwich under the AR "
+                        "model of the residuals) or hac (Newey-West, fixed-b quantiles); "
+                        "default the library's (docs/identification.md section 8)")
     i.add_argument("--level", type=named_arg("level", "-"), default=0.95, metavar="L",
                    help="confidence level, 0 < L < 1 (default 0.95)")
     i.add_argument("--n-boot", type=count("n-boot", 10), default=None, metavar="N",
@@ -191,6 +198,8 @@ def _checks(args):
 
 def _interval_options(args):
     opts = {"timeout": args.timeout}
+    if args.covariance is not None:
+        opts["estimator"] = args.covariance
     if args.n_boot is not None:
         opts["n_boot"] = args.n_boot
     if args.steps is not None:

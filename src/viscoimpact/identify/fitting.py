@@ -297,7 +297,9 @@ class FitResult(Display):
         **options
             ``n_boot`` (bootstrap resamples, default 200), ``seed``,
             ``timeout`` [s] (of the whole computation), ``walkers``, ``steps``,
-            ``burn`` (mcmc).
+            ``burn`` (mcmc), ``estimator`` (``"ar"``: sandwich under the AR model
+            of the residuals; ``"hac"``: Newey--West with fixed-b quantiles;
+            default the result's current one).
 
         Returns
         -------
@@ -527,7 +529,8 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         Confidence level of the intervals, in (0, 1) (default 0.95).
     interval_options : dict, optional
         Passed to :meth:`FitResult.conf_interval` (``n_boot``, ``seed``,
-        ``timeout``, ``steps``...).
+        ``timeout``, ``steps``, ``estimator`` ("ar" or "hac": the covariance
+        estimator)...).
 
     Returns
     -------
@@ -578,7 +581,7 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
     else:
         out = eng.run(max_nfev)
         res = _finish(fam, eng, *out, **common)
-    if method != "covariance" or level != 0.95:
+    if method != "covariance" or level != 0.95 or (interval_options or {}).get("estimator"):
         res.conf_interval(method, level, **(interval_options or {}))
     return res
 

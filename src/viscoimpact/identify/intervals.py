@@ -613,6 +613,7 @@ def compute_intervals(res, method="covariance", level=0.95, *, timeout=None, est
                 f"fixed-b quantile (b = {dg['hac']['b']:.3g})")
     if dg.get("v0_propagated"):
         corr += "; v0 uncertainty propagated"
+        dg["v0_propagated"]["share"] = {s.name: f for s, f in zip(res._eng.var, _v0_share(res))}
     if method == "covariance":
         iv, extra = _cov_intervals(res, level)
         desc = (f"covariance (sandwich, {corr}; t on {dg['dof_eff']:.4g} dof)"

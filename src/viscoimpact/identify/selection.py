@@ -414,7 +414,7 @@ def select(data, models="all", *, g="data", criterion="aicc", effective_n=True,
                                                  or [type(exc).__name__])[0][:200]
     if lt is not None:
         reason += f"; linearity ({lt.joint.family}): {lt.verdict.split(':')[0]}"
-    if iv_method != "covariance" or iv_level != 0.95:
+    if iv_method != "covariance" or iv_level != 0.95 or iv_options.get("estimator"):
         fits[best].conf_interval(iv_method, iv_level, **iv_options)
     return Selection(rows, best, reason, criterion, bool(effective_n), n_eff, int(N), fits,
                      failed, lt)
