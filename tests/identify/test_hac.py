@@ -140,18 +140,22 @@ def test_fit_covariance_estimators_with_ar1_noise():
     E = _ar1(rng, n_rep, n) * SIGMA
     clean = np.column_stack(_basis(t)) @ [PULSE_TRUE["a"], PULSE_TRUE["c"]]
     fam = _pulse_family()
-    sd = {"ar": [], "hac": [], "plain": []}
-    hits = {"ar": 0, "hac": 0}
+    sd = {"ar": [], "hac": [], "max": [], "plain": []}
+    hits = {"ar": 0, "hac": 0, "max": 0}
     for e in E:
         r = idf.fit(fam, _pulse_data(clean + e, t), params=PULSE_TRUE, fit_shift=False)
         sd["plain"].append(r.stderr["a"])
-        for est in ("ar", "hac"):
+        widths = {}
+        for est in ("ar", "hac", "max"):
             iv = r.conf_interval("covariance", 0.95, estimator=est)
+            widths[est] = iv["a"][1] - iv["a"][0]
             assert r.diagnostics["covariance_estimator"] == est
-            assert ("HAC" in r.interval_method) == (est == "hac")
+            assert ("HAC" in r.interval_method) == (est != "ar")
             k = r.varied.index("a")
             sd[est].append(math.sqrt(r._cov_eff[k, k]))
             hits[est] += iv["a"][0] <= PULSE_TRUE["a"] <= iv["a"][1]
+        # "max": the wider of the two intervals (to rounding)
+        assert widths["max"] == pytest.approx(max(widths["ar"], widths["hac"]), rel=1e-9)
     rms = {k: float(np.sqrt(np.mean(np.square(v)))) for k, v in sd.items()}
     true_sd = math.sqrt(V[0])
     assert 0.85 < rms["ar"] / true_sd < 1.15, rms

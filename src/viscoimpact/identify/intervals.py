@@ -74,7 +74,7 @@ def _quantile(level, dof):
 
 
 #: Covariance estimators of the ``"covariance"`` intervals (``estimator=``).
-ESTIMATORS = ("ar", "hac")
+ESTIMATORS = ("ar", "hac", "max")
 #: The default estimator (chosen by the recovery study, docs/identification.md §8).
 DEFAULT_ESTIMATOR = "ar"
 
@@ -156,6 +156,18 @@ def _covariance_part(res, estimator=None):
         covs["hac"] = ch
     dg.setdefault("inflation", [math.nan] * res.nvarys)
     dg["dof_eff"] = float(max(dg["n_eff"] - res.nvarys, 1.0))
+    if "hac" in dg:
+        # "max": the AR sandwich with each variance raised to the HAC one where that is
+        # wider (95 % half-widths compared: t on N_eff - p against the fixed-b quantile)
+        qa = _quantile(0.95, dg["dof_eff"])
+        qh = fixed_b_quantile(dg["hac"]["b"], 0.95, dof=max(res.ndata - p, 1.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = np.sqrt(np.diag(covs["hac"]) / np.diag(covs["ar"])) * qh / qa
+        d = np.where(np.isfinite(d) & (d > 1.0), d, 1.0)
+        covs["max"] = covs["ar"] * np.outer(d, d)
+        dg["hac"]["max_factor"] = [float(x) for x in d]
+    else:
+        covs["max"] = covs["ar"]
     # the impact velocity's standard uncertainty (v0 fixed in the fit): propagated
     try:
         grads = _v0_gradient(res) if res._J is not None else []
@@ -188,6 +200,8 @@ def _scale(res, level):
         q = _quantile(level, dg["dof_eff"])
         c = dg.get("variance_correction", 1.0)
         fac = [(x if math.isfinite(x) else 1.0) * c for x in dg["inflation"]]
+        if dg.get("covariance_estimator") == "max" and "max_factor" in dg.get("hac", {}):
+            fac = [f * d * d for f, d in zip(fac, dg["hac"]["max_factor"])]
     for k, f in enumerate(_v0_share(res)):
         if 0.0 < f < 1.0:
             fac[k] /= (1.0 - f)
@@ -611,6 +625,9 @@ def compute_intervals(res, method="covariance", level=0.95, *, timeout=None, est
     if dg.get("covariance_estimator") == "hac":
         corr = (f"HAC Newey-West, Bartlett bandwidth {dg['hac']['bandwidth']:.3g} samples, "
                 f"fixed-b quantile (b = {dg['hac']['b']:.3g})")
+    elif dg.get("covariance_estimator") == "max" and res._segments is not None:
+        corr += (f"; each variance at least the HAC Newey-West one (bandwidth "
+                 f"{dg['hac']['bandwidth']:.3g} samples, fixed-b)")
     if dg.get("v0_propagated"):
         corr += "; v0 uncertainty propagated"
         dg["v0_propagated"]["share"] = {s.name: f for s, f in zip(res._eng.var, _v0_share(res))}
