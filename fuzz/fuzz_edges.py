@@ -18,7 +18,7 @@ them, or this file directly with the same options):
   dangling ones, as the input of ``analyze``/``fit`` and as every output
   (``simulate --csv/--plot``, ``analyze --csv``, ``reproduce --out``).
   Besides the contract: nothing blocks (a FIFO output waits
-  ``_files.FIFO_WAIT`` for its reader, set to 0.05 s here), and every
+  ``_files.FIFO_WAIT`` for its reader, set to 0.02 s here), and every
   special file is still what it was (a device not replaced by a regular
   file, a link still a link to the same target);
 * ``signals`` -- real subprocesses (forked from this one after the imports,
@@ -67,8 +67,14 @@ EXTREME = ["1e308", "-1e308", "1.7976931348623157e308", "1e309", "5e-324", "-5e-
            "1e400 m", "-0 mm", "nan g", "inf m/s"]
 POINTS = ["1000000000000", "1000001", "2", "1", "0", "-1", "-0", "1" + "0" * 400,
           "1" + "0" * 5000, "1e3", "nan", "inf", "401", "1_000", "0x10", " 7 ", "١٠"]
-#: the largest accepted: a real 1e6-row CSV (~8 s), so only now and then
+#: the largest accepted: a real 1e6-row CSV (~8 s), so only now and then:
+#: in 0.2 % of the ``--points`` inputs (0.03 % of all, ~30 in 1e5; it was 1 %,
+#: ~150 in 1e5, ~20 min of the ~80 of a run)
 POINTS_BIG = ["1000000", "999999"]
+P_POINTS_BIG = 0.002
+#: the share of ``analyze`` inputs that run the full Monte Carlo of the noise
+#: (64 realisations, ~0.8 CPU-s a valid trace); the others run 8 (~0.15 s)
+P_FULL_MC = 0.1
 SIM_NUMERIC = ["--m", "--v0", "--h0", "--g"]
 ANALYZE_NUMERIC = ["--m", "--v0", "--h0", "--g", "--radius", "--thickness", "--sigma-ref",
                    "--threshold", "--release", "--baseline", "--smooth", "--polarity"]
@@ -155,7 +161,7 @@ def fuzz_extremes(n, seed):
                 for _ in range(r.choice([1, 1, 1, 2, 3])):
                     _set(opts, r.choice(names), _extreme(r))
                 if r.random() < 0.25:
-                    pts = r.choice(POINTS_BIG if r.random() < 0.01 else POINTS)
+                    pts = r.choice(POINTS_BIG if r.random() < P_POINTS_BIG else POINTS)
                     opts += [["--points", pts],
                              ["--csv", r.choice(["/dev/null", "h.csv"])]]
                 argv = ["simulate", model]
@@ -182,7 +188,9 @@ def fuzz_extremes(n, seed):
             argv += [t for o in opts for t in o]
             if argv[0] == "fit":
                 argv += ["--timeout", "20"]
-            code, out, err = fz.run_main(argv)
+            mc = 64 if argv[0] != "analyze" or r.random() < P_FULL_MC else 8
+            with fz._fast_analysis(mc):
+                code, out, err = fz.run_main(argv)
             p = fz.check_cli(argv, code, out, err)
             if p is None and argv[0] == "simulate":
                 p = check_simulate_values(argv, code, out)
@@ -217,6 +225,10 @@ def _make_specials(tmp):
         made[name] = "link"
     return made, sock
 
+
+#: how long a FIFO output waits for its reader here (10 s in use): the reader
+#: thread opens its FIFO within ~1 ms; one without a reader is an error after it
+FIFO_WAIT = 0.02
 
 SPECIAL_INPUTS = ["/dev/null", "/dev/zero", "/dev/urandom", "/dev/full", "fifo", "fifo_read",
                   "dir", "dir/", "sock", "l_null", "l_zero", "l_dir", "l_fifo", "l_sock",
@@ -282,9 +294,9 @@ def fuzz_specials(n, seed):
     r = random.Random(seed)
     problems = []
     prog = fz.Progress("specials", n)
-    saved_wait, _files.FIFO_WAIT = _files.FIFO_WAIT, 0.05
+    saved_wait, _files.FIFO_WAIT = _files.FIFO_WAIT, FIFO_WAIT
     saved_hang, fz.HANG_SECONDS = fz.HANG_SECONDS, 60
-    with fz._in_tempdir() as tmp, fz._fast_reproduce():
+    with fz._in_tempdir() as tmp, fz._fast_reproduce(), fz._fast_analysis(8):
         keep = set(fz._setup_traces(tmp, r))
         made, sock = _make_specials(tmp)
         watched = ["/dev/null", "/dev/zero", "/dev/full", "/dev/urandom", *made, "dir", "/dev",
@@ -294,6 +306,10 @@ def fuzz_specials(n, seed):
             for i in range(1, n + 1):
                 k = r.random()
                 special = r.choice(SPECIAL_OUTPUTS)
+                # (the kinds that run a whole command before the special output is
+                # written -- an analysis, ~0.15 CPU-s, a figure, ~0.3 s -- in fewer
+                # inputs than before: the analysis 8 % (was 20 %), a real figure
+                # 3 % (was 6 %); every special file is still each output of each)
                 if k < 0.3:
                     model = r.choice(list(fz.MODELS))
                     argv = ["simulate", model] + [t for o in fz.COMMON + fz.MODELS[model]
@@ -301,8 +317,8 @@ def fuzz_specials(n, seed):
                     if r.random() < 0.8:
                         argv += ["--csv", special]
                     if r.random() < 0.3:
-                        argv += ["--plot", r.choice([special, "h.png", "h.svg"])]
-                elif k < 0.5:
+                        argv += ["--plot", r.choice([special] * 4 + ["h.png", "h.svg"])]
+                elif k < 0.62:
                     argv = ["analyze", r.choice(SPECIAL_INPUTS), "--m", "0.1", "--v0", "0.99"]
                 elif k < 0.7:
                     argv = ["analyze", "good.csv", "--m", "0.1", "--v0", "0.99", "--csv",
@@ -316,7 +332,10 @@ def fuzz_specials(n, seed):
                             "--skip-table1"]
                 if r.random() < 0.3 and argv[0] != "reproduce":
                     argv.append("--json")
-                with _reader(os.path.join(tmp, "fifo_read"), "fifo_read" in made):
+                # the reader thread only while a command may write to its FIFO
+                # (it takes the GIL every millisecond)
+                with _reader(os.path.join(tmp, "fifo_read"),
+                             "fifo_read" in made and "fifo_read" in argv):
                     before = fz.snapshot(tmp)
                     code, out, err = fz.run_main(argv)
                     after = fz.snapshot(tmp)
@@ -375,17 +394,32 @@ def _child(argv, folder, kind):
         os._exit(code if isinstance(code, int) else 72)
 
 
+#: the sweep of the children: (k0 values, tau values, chunk size); 8 chunks, as
+#: many as the 60 x 60 / 400 of before (9), at a ninth of the impacts (~30 ms)
+SWEEP = (20, 20, 50)
+
+
 def _sweep_child():
     from viscoimpact import sweep
     from viscoimpact.models.linear import StandardSolid
+    nk, nt, chunk = SWEEP
     try:
-        sweep(StandardSolid, {"k0": np.linspace(1e6, 5e6, 60), "kinf": [3e5],
-                              "tau": np.linspace(1e-4, 1e-3, 60)},
-              fixed={"m": 0.1, "v0": 1.0}, out="out", chunk_size=400)
+        sweep(StandardSolid, {"k0": np.linspace(1e6, 5e6, nk), "kinf": [3e5],
+                              "tau": np.linspace(1e-4, 1e-3, nt)},
+              fixed={"m": 0.1, "v0": 1.0}, out="out", chunk_size=chunk)
     except KeyboardInterrupt as exc:
         print("viscoimpact: interrupted", file=sys.stderr)
         return 128 + getattr(exc, "signum", signal.SIGINT)
     return 0
+
+
+#: ``simulate --points`` of the children: log-uniform in 2 ... POINTS_MAX (an
+#: uninterrupted run of 2 ... 3000 points takes 5-30 ms of CPU: what a signal
+#: must land in is the temporary's creation, the writes, the renames and the
+#: clean-up, which are the same for 2 rows as for 150,000); a plot in P_PLOT
+#: (was 0.1: a figure takes ~0.3 CPU-s, 10-40 times the CSV)
+POINTS_MAX = 3000
+P_PLOT = 0.05
 
 
 def _command(r, kind):
@@ -393,10 +427,10 @@ def _command(r, kind):
     if kind == "simulate":
         model = r.choice(list(fz.MODELS))
         argv = ["simulate", model] + [t for o in fz.COMMON + fz.MODELS[model] for t in o]
-        npts = int(math.exp(r.uniform(math.log(401), math.log(150_000))))
+        npts = int(math.exp(r.uniform(math.log(2), math.log(POINTS_MAX))))
         argv += ["--csv", "h.csv", "--points", str(npts)]
         outs = {"h.csv": ("rows", npts + 1)}
-        if r.random() < 0.1:
+        if r.random() < P_PLOT:
             fmt = r.choice(["png", "svg"])
             argv += ["--plot", f"h.{fmt}"]
             outs[f"h.{fmt}"] = ("image", fmt)
@@ -410,6 +444,17 @@ def _command(r, kind):
         return ["reproduce", "--out", "rep", "--no-progress", "--skip-table1"], \
             {"rep": ("report", None)}
     return ["sweep"], {"out": ("sweep", None)}
+
+
+def _est_key(kind, argv):
+    """What the duration of an uninterrupted run is measured for: the kind, and
+    for ``simulate`` its plot format and ``--points`` to a third of a decade
+    (a plot takes ~0.3 s, 10-30 times a CSV of up to 3000 rows)."""
+    if kind != "simulate":
+        return (kind,)
+    plot = next((a.rsplit(".", 1)[1] for a in argv if a.startswith("h.") and
+                 not a.endswith(".csv")), None)
+    return (kind, plot, int(3 * math.log10(float(argv[argv.index("--points") + 1]))))
 
 
 def _complete(path, how, refs):
@@ -451,7 +496,7 @@ def _complete(path, how, refs):
             if names and len(names) != 7:
                 return f"sweep left {len(names)} of its 7 outputs: {names}"
             for name in names:
-                if np.load(os.path.join(path, name)).shape != (60, 1, 60):
+                if np.load(os.path.join(path, name)).shape != (SWEEP[0], 1, SWEEP[1]):
                     return f"{name} has the wrong shape"
     except (OSError, ValueError, KeyError) as exc:
         return f"{path}: unreadable output ({type(exc).__name__}: {exc})"
@@ -469,7 +514,8 @@ def check_interrupted(kind, code, sigs, out, err, folder, outs, refs, early):
     """The contract of an interrupted (or finished) command, sent the signals
     ``sigs`` (the first, and maybe a second one); None if it holds."""
     if "Traceback" in err or "Traceback" in out:
-        return f"traceback: {err.strip()[-300:]!r}"
+        text = (err if "Traceback" in err else out).strip()
+        return f"traceback: {text[:400]!r} ... {text[-400:]!r}"
     left = _leftovers(folder)
     if left:
         return (f"temporaries left: {[os.path.relpath(p, folder) for p in left]} (exit "
@@ -590,11 +636,13 @@ def fuzz_signals(n, seed):
     r = random.Random(seed)
     problems = []
     prog = fz.Progress("signals", n)
-    kinds = ["simulate"] * 6 + ["analyze"] * 2 + ["reproduce", "sweep"]
-    est = {}                             # kind -> running mean of an uninterrupted run [s]
+    # (analyze: 1 in 9, was 2 in 10: its analysis takes ~0.15 CPU-s, more than
+    # the rest of a simulate, reproduce or sweep run together)
+    kinds = ["simulate"] * 6 + ["analyze", "reproduce", "sweep"]
+    est = {}                             # _est_key -> running mean of an uninterrupted run [s]
     refs = {}
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    with fz._in_tempdir() as tmp, fz._fast_reproduce():
+    with fz._in_tempdir() as tmp, fz._fast_reproduce(), fz._fast_analysis(8):
         fz._write_good(os.path.join(tmp, "good.csv"), r)
         # warm up in this process: every import and cache the children then share;
         # the reference output of analyze, run as the children run it
@@ -604,6 +652,11 @@ def fuzz_signals(n, seed):
             fz.run_main(_command(r, "analyze")[0])
             with open("a.csv", "rb") as fh:
                 refs["analyze"] = fh.read()
+            # sweep(out=DIR) too, as the commands below: its lazy imports (a signal
+            # in importlib's module-lock callback during one is printed as
+            # "Exception ignored in ..." and lost: a defect of the interrupt
+            # handling reported separately, seed 5 input 74 of the signals entry)
+            _sweep_child()
         finally:
             os.chdir(tmp)
         fz.run_main(["simulate", "kelvin-voigt", "--m", "0.1", "--v0", "1", "--k", "1e5",
@@ -616,13 +669,13 @@ def fuzz_signals(n, seed):
             folder = os.path.join(tmp, f"c{i % 4}")
             shutil.rmtree(folder, ignore_errors=True)
             os.mkdir(folder)
-            calibrate = kind not in est or r.random() < 0.05
+            key = _est_key(kind, argv)
+            calibrate = key not in est or r.random() < 0.05
             sig = None if calibrate else r.choice(SIGNALS)
             early = False
             delay = second = None
             if sig is not None:
-                T = est[kind] * (float(argv[argv.index("--points") + 1]) / 20000
-                                 if "--points" in argv else 1.0)
+                T = est[key]
                 k = r.random()
                 if k < 0.15:
                     delay, early = r.uniform(0.0, 0.002), True
@@ -634,9 +687,7 @@ def fuzz_signals(n, seed):
                     second = r.uniform(0.0, 0.01)
             code, dt, out, err = _run_forked(argv, folder, kind, sig, delay or 0.0, second)
             if sig is None:
-                scale = (float(argv[argv.index("--points") + 1]) / 20000
-                         if "--points" in argv else 1.0)
-                est[kind] = dt / scale if kind not in est else 0.8 * est[kind] + 0.2 * dt / scale
+                est[key] = dt if key not in est else 0.8 * est[key] + 0.2 * dt
                 p = None if code == 0 else f"uninterrupted run failed: {code} {err[-300:]!r}"
                 if p is None:
                     p = check_interrupted(kind, code, [signal.SIGINT], out, err, folder, outs,

@@ -65,6 +65,9 @@ import numpy as np
 from viscoimpact import cli
 from viscoimpact.cli._common import quantity
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import fuzz_jobs  # noqa: E402
+
 NUMBERS = ["0", "-0", "1", "-1", "1e-300", "1e300", "1e400", "-1e400", "nan", "NaN", "inf",
            "-inf", "Infinity", "0x10", "1_000", "1,5", "١", "1e", "e3", ".", "-", "+",
            "   2.5  ", "", " ", "\t", "1/0", "2**1024", "3.14159", "1e-320", "0.0001",
@@ -184,9 +187,11 @@ class Progress:
     """Progress on stderr every ``every`` seconds, and each problem as found."""
 
     every = 60.0
+    #: appended to the entry's name (the shard of a ``--jobs`` run)
+    tag = ""
 
     def __init__(self, name, n):
-        self.name, self.n, self.t0 = name, n, time.perf_counter()
+        self.name, self.n, self.t0 = name + Progress.tag, n, time.perf_counter()
         self.last = self.t0
 
     def record(self, i, problems, what, problem):
@@ -199,7 +204,7 @@ class Progress:
     def __call__(self, i, problems, new=None):
         if new is not None and Progress.every:
             what, why = (new if isinstance(new, tuple) and len(new) == 2 else (new, ""))
-            print(f"[{self.name}] PROBLEM at input {i}: {str(why)[:300]} <- "
+            print(f"[{self.name}] PROBLEM at input {i}: {str(why)[:1000]} <- "
                   f"{repr(what)[:600]}", file=sys.stderr, flush=True)
         now = time.perf_counter()
         if Progress.every and (now - self.last >= Progress.every or i == self.n):
@@ -235,6 +240,27 @@ def check_cli(argv, code, out, err, outfiles=()):
 
 
 # ---------------------------------------------------------------------------
+@contextlib.contextmanager
+def _fast_analysis(mc_samples=8):
+    """The analyses of a trace (``analyze_trace``, ``analyze_recording``) with
+    ``mc_samples`` Monte Carlo realisations of the noise instead of the default
+    64 (the fewest they take): the same code on the same values, each loop run
+    fewer times.  A valid ``analyze`` costs ~0.8 CPU-s with 64 (90 % of it that
+    loop), ~0.15 s with 8: in entries whose subject is the files, the signals or
+    the option values, not the propagation of the noise."""
+    from viscoimpact.lab import analysis, pipeline
+    funcs = [f for f in (analysis.analyze_trace, pipeline.analyze_recording)
+             if "mc_samples" in (f.__kwdefaults__ or {})]
+    saved = [f.__kwdefaults__["mc_samples"] for f in funcs]
+    for f in funcs:
+        f.__kwdefaults__["mc_samples"] = mc_samples
+    try:
+        yield
+    finally:
+        for f, v in zip(funcs, saved):
+            f.__kwdefaults__["mc_samples"] = v
+
+
 def fuzz_units(n, seed):
     r = random.Random(seed)
     kinds = [("m", "kg"), ("h0", "m"), ("v0", "m/s"), ("k", "N/m"), ("b", "N s/m"),
@@ -783,31 +809,47 @@ def warm_up():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--entry", default="all", choices=["all", *ENTRIES, *EDGE_ENTRIES])
-    ap.add_argument("--n", type=int, default=100_000)
+    ap.add_argument("--n", type=int, default=100_000, help="inputs (of all the shards)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", help="write a summary here")
     ap.add_argument("--progress", type=float, default=60.0, metavar="SECONDS",
                     help="report progress on stderr every SECONDS (0: never)")
+    ap.add_argument("--jobs", type=int, default=1, metavar="J",
+                    help="run J processes (shards), each with its share of --n and its "
+                         "own seed, 1000 * SEED + I for shard I; counts summed")
+    ap.add_argument("--shard", type=fuzz_jobs.parse_shard, metavar="I/J",
+                    help="run only shard I of J (what --jobs J runs in its process I)")
     a = ap.parse_args(argv)
+    if a.jobs < 1:
+        ap.error(f"--jobs must be >= 1, got {a.jobs}")
+    if a.jobs > 1:
+        if a.shard:
+            ap.error("--jobs and --shard exclude each other")
+        return fuzz_jobs.run_jobs(a, os.path.abspath(__file__))
     Progress.every = a.progress
-    warm_up()
+    n, seed = a.n, a.seed
+    if a.shard:
+        i, j = a.shard
+        n, seed = fuzz_jobs.shard_inputs(a.n, i, j), fuzz_jobs.shard_seed(a.seed, i, j)
+        Progress.tag = f"#{i}/{j}"
+    if a.entry != "units":               # (the only entry that runs no command)
+        warm_up()
     summary = {}
     for name in ([*ENTRIES, *EDGE_ENTRIES] if a.entry == "all" else [a.entry]):
-        t0 = time.perf_counter()
-        probs = entry(name)(a.n, a.seed)
-        dt = time.perf_counter() - t0
-        summary[name] = dict(inputs=a.n, seed=a.seed, problems=len(probs), seconds=round(dt, 1),
-                             examples=[[str(p[-1])[:300], repr(p[0])[:600]]
-                                       for p in probs[:10]])
-        print(f"{name:9s} {a.n} inputs (seed {a.seed}) in {dt:.0f} s: {len(probs)} problems",
-              flush=True)
+        # CPU time of this process and of its children (the forked commands of
+        # the signals entry)
+        t0, c0 = time.perf_counter(), sum(os.times()[:4])
+        probs = entry(name)(n, seed)
+        dt, cpu = time.perf_counter() - t0, sum(os.times()[:4]) - c0
+        summary[name] = fuzz_jobs.summarise(n, seed, probs, dt, cpu)
+        print(f"{name:9s} {n} inputs (seed {seed}{Progress.tag and ', shard ' + Progress.tag[1:]}"
+              f") in {dt:.0f} s, {cpu:.0f} CPU-s: {len(probs)} problems", flush=True)
         for p in probs[:10]:
             print("   ", str(p[-1])[:300], "<-", repr(p[0])[:300])
         if a.json:
             with open(a.json, "w") as fh:
                 json.dump(summary, fh, indent=1)
     return 0 if all(v["problems"] == 0 for v in summary.values()) else 1
-
 
 if __name__ == "__main__":
     sys.exit(main())

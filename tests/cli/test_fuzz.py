@@ -6,6 +6,7 @@ The full runs (>= 1e5 inputs per entry point) are made on demand:
 """
 
 import importlib.util
+import json
 import os
 import pathlib
 import signal
@@ -151,3 +152,32 @@ def test_interrupted_after_the_summary_is_not_a_problem(tmp_path):
     bad = "something else\nviscoimpact: interrupted\n"
     assert "other stderr lines" in edges.check_interrupted(
         "reproduce", 130, [signal.SIGINT], "", bad, str(tmp_path), {}, {}, False)
+
+
+def test_shards_split_the_inputs_and_derive_their_seeds():
+    """``--jobs J`` / ``--shard I/J``: the shares of --n sum to it, the seeds
+    are 1000 * SEED + I (SEED itself for one job)."""
+    assert [fuzz.fuzz_jobs.shard_inputs(10, i, 3) for i in (1, 2, 3)] == [4, 3, 3]
+    assert sum(fuzz.fuzz_jobs.shard_inputs(100_001, i, 2) for i in (1, 2)) == 100_001
+    assert [fuzz.fuzz_jobs.shard_seed(148, i, 2) for i in (1, 2)] == [148001, 148002]
+    assert fuzz.fuzz_jobs.shard_seed(148, 1, 1) == 148
+    with pytest.raises(SystemExit):
+        fuzz.main(["--entry", "units", "--shard", "3/2"])
+
+
+def test_jobs_run_the_shards_and_sum_their_counts(tmp_path, capsys):
+    """Two worker processes of the units entry: the merged summary counts every
+    input once, names both seeds, and each shard is the run of ``--shard I/2``
+    alone (the same problems: none; the same count)."""
+    merged = tmp_path / "all.json"
+    code = fuzz.main(["--entry", "units", "--n", "301", "--seed", "3", "--jobs", "2",
+                      "--progress", "0", "--json", str(merged)])
+    m = json.loads(merged.read_text())["units"]
+    assert code == 0 and m["inputs"] == 301 and m["problems"] == 0
+    assert sorted(m["seeds"]) == [3001, 3002]
+    assert "301 inputs (2 shards" in capsys.readouterr().out
+    one = tmp_path / "one.json"
+    assert fuzz.main(["--entry", "units", "--n", "301", "--seed", "3", "--shard", "2/2",
+                      "--progress", "0", "--json", str(one)]) == 0
+    s = json.loads(one.read_text())["units"]
+    assert (s["inputs"], s["seed"]) == (150, 3002)
