@@ -183,8 +183,8 @@ def summarize(args):
         covered = dict(r["covered"])
         if "covariance" in covered and "covariance_hac" in covered:
             u = _union(r["intervals"], ["covariance", "covariance_hac"])
-            covered["union(cov, hac)"] = {k: bool(u[k][0] <= v <= u[k][1])
-                                          for k, v in r["truth"].items()}
+            # the estimator "max": the wider of the two intervals (same centre)
+            covered["max"] = {k: bool(u[k][0] <= v <= u[k][1]) for k, v in r["truth"].items()}
         for m, c in covered.items():
             if m not in methods:
                 methods.append(m)

@@ -134,9 +134,10 @@ def add_parser(subparsers):
     i = ft.add_argument_group("intervals")
     i.add_argument("--interval", choices=("covariance", "profile", "bootstrap", "mcmc"),
                    default="covariance", help="interval method (default covariance)")
-    i.add_argument("--covariance", choices=("ar", "hac"), default=None,
+    i.add_argument("--covariance", choices=("ar", "hac", "max"), default=None,
                    help="covariance estimator of the intervals: ar (sandwich under the AR "
-                        "model of the residuals) or hac (Newey-West, fixed-b quantiles); "
+                        "model of the residuals), hac (Newey-West, fixed-b quantiles) or "
+                        "max (each variance the larger of the two); "
                         "default the library's (docs/identification.md section 8)")
     i.add_argument("--level", type=named_arg("level", "-"), default=0.95, metavar="L",
                    help="confidence level, 0 < L < 1 (default 0.95)")

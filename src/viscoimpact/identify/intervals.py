@@ -10,6 +10,13 @@ engine, so that intervals of positive parameters stay positive):
     sandwich covariance under the AR model of the residuals
     (:func:`~viscoimpact.identify.diagnostics.sandwich`; lmfit's scaled
     covariance for white residuals) and :math:`\nu_e = N_\mathrm{eff} - p`.
+    The covariance estimator (``estimator=``): ``"ar"`` that sandwich;
+    ``"hac"`` the Newey--West sandwich of the empirical score products
+    (:func:`~viscoimpact.identify.diagnostics.hac`) with fixed-b quantiles;
+    ``"max"`` (default, :data:`DEFAULT_ESTIMATOR`) the AR sandwich with each
+    variance raised to the HAC one where the HAC 95 % interval is wider.  A
+    stated standard uncertainty of v0 (``TraceData.v0_sd``) is propagated into
+    every estimator (:func:`_v0_gradient`).
 ``"profile"``
     the profile :math:`\chi^2` of each parameter (the others refitted at each
     point) against :math:`\chi^2_{\min} + s^2 I_k c\, t^2` (:math:`s^2` the
@@ -76,7 +83,7 @@ def _quantile(level, dof):
 #: Covariance estimators of the ``"covariance"`` intervals (``estimator=``).
 ESTIMATORS = ("ar", "hac", "max")
 #: The default estimator (chosen by the recovery study, docs/identification.md §8).
-DEFAULT_ESTIMATOR = "ar"
+DEFAULT_ESTIMATOR = "max"
 
 
 def _v0_gradient(res):
