@@ -7,7 +7,11 @@ in the same cases) over randomised parameters of every regime: Kelvin--Voigt
 and Maxwell with gravity (under-, over- and critically damped), the standard
 solid (cubic discriminant D > 0, D = 0 to double precision, D < 0), fluids
 (kinf = 0) creeping without rebound under gravity, Prony series of 1-4
-branches, both separation conventions.  (That the numpy path itself is right
+branches, both separation conventions; Prony series of 2-6 branches solved
+in the kernel itself (roots, partial fractions, events: degree > 3), the cases
+it hands back (nearly repeated roots), and wide rate spans, where the kernel is
+held to an exact value instead (the numpy path's eigenvalues are less
+accurate there).  (That the numpy path itself is right
 is the business of test_impact_vs_ode.py and the other tests, which run with
 the kernels active when numba is installed.)
 """
@@ -139,7 +143,7 @@ def test_prony_series(monkeypatch, rng, nb, separation):
 
 
 def test_fused_kernel_matches_numpy(monkeypatch, rng):
-    from viscoimpact.solvers._kernel_linear import DEGREE, characteristics_kernel
+    from viscoimpact.solvers._kernel_linear import characteristics_kernel
     n = 100
     m = _logu(rng, 1e-2, 1e1, n)
     k0 = _logu(rng, 1e3, 1e6, n)
@@ -161,12 +165,12 @@ def test_fused_kernel_matches_numpy(monkeypatch, rng):
                 fin = np.isfinite(a)
                 np.testing.assert_array_equal(np.isfinite(res[:, j]), fin)
                 np.testing.assert_allclose(res[fin, j], a[fin], rtol=RTOL, atol=0)
-    # degree > 3 is handed back, not solved
+    # degree > 3 (Prony, two branches): solved in the kernel too
     res = np.empty((1, 6))
     st = np.zeros(1, dtype=np.int64)
     characteristics_kernel(True, np.ones(1), np.zeros(1), np.ones((1, 2)), np.array([[1.0, 2.0]]),
                            np.ones(1), np.ones(1), np.zeros(1), res, st)
-    assert st[0] == DEGREE and np.isnan(res).all()
+    assert st[0] == 0 and np.isfinite(res).all()
 
 
 def test_dispatch_follows_the_switch(monkeypatch):
@@ -186,3 +190,109 @@ def test_dispatch_follows_the_switch(monkeypatch):
     t = np.array([3e-4])
     np.testing.assert_allclose(sol.branch_force(0)(t), ref.branch_force(0)(t), rtol=1e-13)
     np.testing.assert_allclose(sol.x(t), ref.x(t), rtol=1e-13)
+
+
+def _prony_cases(rng, n, nb, spread):
+    m = _logu(rng, 1e-2, 1e1, n)
+    k0 = _logu(rng, 1e3, 1e6, n)
+    rho = rng.uniform(0.05, 0.95, n)
+    rho[: n // 5] = 0.0                       # fluids: kinf = 0
+    w = rng.dirichlet(np.ones(nb), n)
+    T = np.sqrt(m / k0)
+    tau = T[:, None] * _logu(rng, 1 / spread, spread, n * nb).reshape(n, nb)
+    b = np.where(rng.uniform(size=n) < 0.3, _logu(rng, 0.01, 3.0, n) * np.sqrt(k0 * m), 0.0)
+    k = ((1 - rho) * k0)[:, None] * w
+    v0 = _logu(rng, 1e-2, 1e1, n)
+    return rho * k0, b, k, tau, m, v0
+
+
+def _kernel(sep, kinf, b, k, tau, m, v0, g):
+    from viscoimpact.solvers._kernel_linear import characteristics_kernel
+    n = m.size
+    res = np.empty((n, 6))
+    st = np.zeros(n, dtype=np.int64)
+    characteristics_kernel(sep == "force", kinf, b, np.ascontiguousarray(k),
+                           np.ascontiguousarray(tau), m, v0, np.full(n, g), res, st)
+    return res, st
+
+
+@pytest.mark.parametrize("nb", [2, 3, 4, 5])
+def test_prony_roots_in_the_kernel(monkeypatch, rng, nb):
+    """Degree > 3: the fused kernel solves (nearly) every case itself and
+    agrees with the numpy path (LAPACK roots) to 1e-12 on all six, each on its
+    own scale: the restitution as a rebound velocity relative to v0, a time
+    relative to max(|t|, sqrt(m/k0)).  (An early, flat force maximum makes
+    t_M/t_M ill-conditioned: against 40-digit mpmath the numpy path's t_M was
+    4.2e-12 off where the kernel's was 3.6e-13.)  A penetration that settles
+    on the static deflection m g/kinf is held to that exact value."""
+    kinf, b, k, tau, m, v0 = _prony_cases(rng, 200, nb, 1e2)
+    T = np.sqrt(m / (kinf + k.sum(axis=1)))
+    model = vi.Prony(kinf, list(k.T), list(tau.T), b=b)
+    for g in (0.0, 9.81):
+        for sep in ("force", "overlap"):
+            res, st = _kernel(sep, kinf, b, k, tau, m, v0, g)
+            assert np.count_nonzero(st) <= 4, np.unique(st, return_counts=True)
+            ok = st == 0
+            monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+            ref = vi.impact(model, m, v0, g=g, separation=sep)
+            monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "0")
+            if g:
+                assert (~np.isfinite(ref.duration)).any() and np.isfinite(ref.duration).any()
+            for j, q in enumerate(CHARACTERISTICS):
+                a = np.asarray(getattr(ref, q))[ok]
+                fin = np.isfinite(a)
+                np.testing.assert_array_equal(np.isfinite(res[ok, j]), fin, err_msg=q)
+                np.testing.assert_array_equal(res[ok, j][~fin], a[~fin], err_msg=q)
+                if q == "max_displacement" and g:
+                    # settled on the static deflection (exact): held to it, not to
+                    # the numpy path (its eigenvalues were 1.5e-12 off here)
+                    st_ = (np.isinf(np.asarray(ref.time_of_max_displacement)) & (kinf > 0))[ok]
+                    static = (m * g / np.where(kinf > 0, kinf, 1.0))[ok]
+                    np.testing.assert_allclose(a[st_], static[st_], rtol=1e-10)
+                    a = np.where(st_, static, a)
+                scale = np.abs(a[fin])
+                if q == "restitution":
+                    scale = np.maximum(scale, 1.0)
+                elif q.startswith("time"):
+                    scale = np.maximum(scale, T[ok][fin])
+                assert np.all(np.abs(res[ok, j][fin] - a[fin]) <= RTOL * scale), q
+
+
+def test_prony_wide_spans_against_the_static_deflection():
+    """Relaxation times 1e-3 .. 1e3 of the contact time under gravity, no
+    rebound: the penetration settles at m g / kinf (exact).  The kernel holds
+    it to 1e-14; the numpy path's eigenvalues were 1.7e-11 off here."""
+    rng = np.random.default_rng(5)
+    kinf, b, k, tau, m, v0 = _prony_cases(rng, 400, 3, 1e3)
+    v0 = 0.01 * v0
+    res, st = _kernel("force", kinf, b, k, tau, m, v0, 9.81)
+    settled = (st == 0) & (kinf > 0) & np.isinf(res[:, 3])
+    assert settled.sum() >= 60
+    static = m * 9.81 / np.where(kinf > 0, kinf, 1.0)
+    np.testing.assert_allclose(res[settled, 2], static[settled], rtol=1e-14, atol=0)
+    assert np.count_nonzero(st) <= 8
+
+
+def test_prony_nearly_repeated_roots_are_handed_back(monkeypatch):
+    """Roots -0.2, -1, -1.0001, -3 (unit mass): the root found between the
+    poles -0.5 and -1.00005 repeats one of the remaining pair to 1e-4: the
+    kernel hands the case back and impact() solves it by the numpy path."""
+    from viscoimpact.solvers._kernel_linear import NEAR
+    roots, l1, l2 = [-0.2, -1.0, -1.0001, -3.0], 0.5, 1.00005
+    c = np.poly(roots)
+    S, P = l1 + l2, l1 * l2
+    A = np.array([[1, 0, 0, 0], [S, 1, 1, 1], [P, S, l2, l1], [0, P, 0, 0]], float)
+    beta, kinf, k1, k2 = np.linalg.solve(A, [c[1] - S, c[2] - P, c[3], c[4]])
+    assert min(beta, kinf, k1, k2) > 0
+    args = (np.array([kinf]), np.array([beta]), np.array([[k1, k2]]), np.array([[1 / l1, 1 / l2]]),
+            np.ones(1), np.ones(1))
+    res, st = _kernel("force", *args, 0.0)
+    assert st[0] == NEAR
+    model = vi.Prony(kinf, [k1, k2], [1 / l1, 1 / l2], b=beta)
+    ref, got = _both(monkeypatch, model, 1.0, 1.0, 0.0, "force")
+    # the numpy path's roots; its ExpSum's residues cancel to ~1e-4 (both
+    # event searches, numpy and compiled, carry that: ~1e-11 apart)
+    for q in CHARACTERISTICS:
+        np.testing.assert_allclose(float(getattr(got, q)), float(getattr(ref, q)), rtol=1e-9,
+                                   err_msg=q)
+    assert np.isfinite(float(got.duration))

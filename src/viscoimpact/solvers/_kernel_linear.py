@@ -33,10 +33,21 @@ from ._kernel_events import _CHUNK, _F, _V, _X, _basis, _comb, _derivs, _rates, 
 _EPS = 2.220446049250313e-16
 _TWO_PI_3 = 2.0943951023931957
 _SPLIT_RATIO = 0.25
-#: status: degree above 3, or a cubic that is not finite
-DEGREE, CUBIC = 10, 11
-#: at most 3 terms: (L, K) = (1, 1), (3, 0), (0, 1), (2, 0), (1, 0)
-LMAX, KMAX = 3, 1
+#: status: a cubic that is not finite; Prony roots not found or not vetted,
+#: nearly repeated, too far apart (see :func:`prony_roots`)
+CUBIC, ROOTS, NEAR, SPAN = 11, 12, 13, 14
+#: one complex pair at most (the other roots of a Prony series are real)
+KMAX = 1
+
+
+def lmax_of(n):
+    """Real terms room for ``n`` branches: the n + 2 roots, all real at most."""
+    return max(3, n + 2)
+
+
+def width_of(n):
+    """Width of a row of :func:`expsum_kernel`'s output for ``n`` branches."""
+    return 4 + 2 * lmax_of(n) + 4 * KMAX
 
 
 @njit(error_model="numpy")
@@ -129,16 +140,211 @@ def _num_at(mu, v0, g, lam, n):
     return v, L
 
 
+# ---------------------------------------------------------------------------
+# degree > 3: the roots of Prony series (any number of branches)
+# ---------------------------------------------------------------------------
+#: relative gap below which two roots of different factors count as repeated
+#: (their residues would cancel): the case goes to the numpy path
+_GAP = 1e-2
+#: largest ratio of the root magnitudes solved here (the numpy path decides
+#: beyond: its eigenvalue check may reject the case)
+_SPAN = 1e8
+
+
 @njit(error_model="numpy")
-def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, xo):
-    """ExpSum of ``x`` of one case into ``xo``: [c0, c1, L, K, mu (LMAX),
-    a (LMAX), beta, w2, P, Q (KMAX each)]; returns the status.  ``lam``,
-    ``quad`` (3, 3), ``lin`` (3,) are scratch."""
+def _hval(u, sg, a, c, kc, lam, kap, n, beta, kinf):
+    r"""``h(u) = (s + a) g(s)`` and ``dh/du`` at ``s = -a + sg u``, with
+    ``g(s) = s + beta + kinf/s + sum_i kap_i/(s + lam_i)`` and the anchor
+    ``a = lam_c`` (``c >= 0``) or ``a = 0`` (``c = -1``, ``kc = kinf``):
+    the anchored pole is removed, ``h(0) = kc``."""
+    s = -a + sg * u
+    R = s + beta
+    dR = 1.0
+    if c >= 0 and kinf != 0.0:
+        R += kinf / s
+        dR -= kinf / (s * s)
+    for i in range(n):
+        if i == c:
+            continue
+        d = (lam[i] - a) + sg * u
+        t = kap[i] / d
+        R += t
+        dR -= t / d
+    return sg * u * R + kc, sg * R + u * dR
+
+
+@njit(error_model="numpy")
+def _interval_root(lo, hi, ilo, ihi, lam, kap, n, beta, kinf):
+    """A root of ``g`` in ``(-hi, -lo)`` (``g(-hi+) = +inf``, ``g(-lo-) =
+    -inf``; ``ilo = -1``: ``lo = 0``, the pole of ``kinf/s``).  Bracketed
+    Newton on ``h`` in the coordinate from the nearer end.  Returns
+    ``(root, hi + root, ok)``, ``hi + root`` without cancellation."""
+    Lw = hi - lo
+    U = 0.5 * Lw
+    hm, _ = _hval(U, 1.0, hi, ihi, kap[ihi], lam, kap, n, beta, kinf)
+    if hm <= 0.0:                       # root in (-hi, -hi + U]: from the pole -hi
+        sg, a, c, kc = 1.0, hi, ihi, kap[ihi]
+    else:                               # root in (-lo - U, -lo): from -lo
+        sg, a, c = -1.0, lo, ilo
+        kc = kap[ilo] if ilo >= 0 else kinf
+    if hm == 0.0:
+        u = U
+    else:
+        a0 = 0.0                         # bracket: h(a0) > 0 > h(b0)
+        b0 = U
+        h0, d0 = _hval(0.0, sg, a, c, kc, lam, kap, n, beta, kinf)
+        u = -h0 / d0 if d0 < 0.0 else 0.5 * U
+        if not (0.0 < u < U):
+            u = 0.5 * U
+        ok = False
+        for _ in range(200):
+            h, dh = _hval(u, sg, a, c, kc, lam, kap, n, beta, kinf)
+            if h == 0.0:
+                ok = True
+                break
+            if h > 0.0:
+                a0 = u
+            else:
+                b0 = u
+            un = u - h / dh if dh != 0.0 else math.nan
+            if not (a0 < un < b0):
+                un = 0.5 * (a0 + b0)
+            if abs(un - u) <= 2.0 * _EPS * u or b0 - a0 <= 2.0 * _EPS * b0:
+                u = un
+                ok = True
+                break
+            u = un
+        if not ok:
+            return math.nan, math.nan, False
+    root = -a + sg * u
+    off = u if sg > 0.0 else Lw - u
+    return root, off, True
+
+
+@njit(error_model="numpy")
+def _residual(z, lam, kap, n, beta, kinf):
+    """Relative residual of ``z`` in ``g`` (its terms' magnitudes as scale)."""
+    val = z + beta
+    size = abs(z) + abs(beta)
+    if kinf != 0.0:
+        t = kinf / z
+        val += t
+        size += abs(t)
+    for i in range(n):
+        t = kap[i] / (z + lam[i])
+        val += t
+        size += abs(t)
+    return abs(val) / size
+
+
+@njit(error_model="numpy")
+def prony_roots(kinf, beta, kap0, lam0, n, srt, lin, quad):
+    """Roots of the characteristic polynomial of a Prony series (unit mass,
+    the scaled units of :func:`expsum_one`): ``kinf``, ``beta`` = b/m,
+    ``kap0`` = k_i/m, ``lam0`` = 1/tau_i.  The real roots interlace the poles
+    ``-lam_i`` of ``g(s) = s + beta + kinf/s + sum kap_i/(s + lam_i)`` (and 0
+    when ``kinf > 0``): one is bracketed in each gap and found by Newton; the
+    two left are the quadratic ``s^2 + p s + r`` whose coefficients follow from
+    Vieta's formulas as sums and products of positive terms (no cancellation).
+    Real roots into ``lin``, the pair into ``quad[0]``; returns ``(status,
+    nl)``: status non-zero where the case is handed back (a branch without
+    stiffness, equal rates, no convergence, roots that nearly repeat across
+    factors, magnitudes more than ``_SPAN`` apart, a residual above 1e-10)."""
+    lam = srt[0]
+    kap = srt[1]
+    for i in range(n):                  # insertion sort by rate
+        li, ki = lam0[i], kap0[i]
+        j = i
+        while j > 0 and lam[j - 1] > li:
+            lam[j] = lam[j - 1]
+            kap[j] = kap[j - 1]
+            j -= 1
+        lam[j] = li
+        kap[j] = ki
+    for i in range(n):
+        if not (kap[i] > 0.0 and math.isfinite(kap[i]) and lam[i] > 0.0
+                and math.isfinite(lam[i])) or (i > 0 and not lam[i] > lam[i - 1]):
+            return ROOTS, 0
+    if not (beta >= 0.0 and math.isfinite(beta) and kinf >= 0.0 and math.isfinite(kinf)):
+        return ROOTS, 0
+    nl = 0
+    psum = beta
+    if kinf > 0.0:
+        q = kinf
+        root, off, ok = _interval_root(0.0, lam[0], -1, 0, lam, kap, n, beta, kinf)
+        if not ok:
+            return ROOTS, 0
+        lin[nl] = root
+        nl += 1
+        psum += off
+        q *= lam[0] / abs(root)
+    else:
+        q = beta
+        for i in range(n):
+            q += kap[i] / lam[i]
+        q *= lam[0]
+        psum += lam[0]
+    for j in range(n - 1):
+        root, off, ok = _interval_root(lam[j], lam[j + 1], j, j + 1, lam, kap, n, beta, kinf)
+        if not ok:
+            return ROOTS, 0
+        lin[nl] = root
+        nl += 1
+        psum += off
+        q *= lam[j + 1] / abs(root)
+    p, r = psum, q
+    if not (math.isfinite(p) and math.isfinite(r) and r > 0.0):
+        return ROOTS, 0
+    w2 = r - 0.25 * p * p
+    if abs(w2) <= 8 * _EPS * abs(r):
+        w2 = 0.0
+    quad[0, 0], quad[0, 1], quad[0, 2] = p, r, w2
+    # guards: magnitudes, repeated roots across factors, the pair's residual
+    big = max(math.sqrt(r), abs(p))
+    small = math.sqrt(r)
+    if w2 < 0.0:
+        w = math.sqrt(-w2)
+        r1 = -0.5 * p - math.copysign(w, p)
+        r2 = r / r1
+        small = min(abs(r1), abs(r2))
+    else:
+        r1 = r2 = math.nan
+    for j in range(nl):
+        x = abs(lin[j])
+        big = max(big, x)
+        small = min(small, x)
+        for i in range(j):
+            if abs(lin[j] - lin[i]) < _GAP * max(x, abs(lin[i])):
+                return NEAR, 0
+        if w2 >= 0.0:
+            d2 = (lin[j] + 0.5 * p) ** 2 + w2
+            if d2 < (_GAP * max(x, math.sqrt(r))) ** 2:
+                return NEAR, 0
+        elif (abs(lin[j] - r1) < _GAP * max(x, abs(r1))
+              or abs(lin[j] - r2) < _GAP * max(x, abs(r2))):
+            return NEAR, 0
+    if not (big <= _SPAN * small):
+        return SPAN, 0
+    if w2 >= 0.0:
+        res = _residual(complex(-0.5 * p, math.sqrt(w2)), lam, kap, n, beta, kinf)
+    else:
+        res = max(_residual(complex(r1, 0.0), lam, kap, n, beta, kinf),
+                  _residual(complex(r2, 0.0), lam, kap, n, beta, kinf))
+    if not res <= 1e-10:
+        return ROOTS, 0
+    return 0, nl
+
+
+@njit(error_model="numpy")
+def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
+    """ExpSum of ``x`` of one case into ``xo``: [c0, c1, L, K, mu (lmax),
+    a (lmax), beta, w2, P, Q (KMAX each)], lmax from the length of ``xo``;
+    returns the status.  ``lam`` (n,), ``quad`` (3, 3), ``lin`` (n + 4,),
+    ``srt`` (4, n) are scratch."""
     n = k.shape[0]
+    LMAX = (xo.shape[0] - 4 - 4 * KMAX) // 2
     z = 1 if kinf > 0.0 else 2
     d = n + 2 if z == 1 else n + 1
-    if d > 3:
-        return DEGREE
     ks = 0.0
     for i in range(n):
         ks += k[i]
@@ -148,7 +354,16 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, xo):
     nq = 0
     nl = 0
     bm = math.ldexp(-b / m, -e)
-    if d == 1:
+    if d > 3:
+        for i in range(n):
+            srt[2, i] = math.ldexp(k[i] / m, -2 * e)
+            srt[3, i] = math.ldexp(1.0 / tau[i], -e)
+        st, nl = prony_roots(math.ldexp(kinf / m, -2 * e) if z == 1 else 0.0, -bm, srt[2],
+                             srt[3], n, srt, lin, quad)
+        if st:
+            return st
+        nq = 1
+    elif d == 1:
         lin[0] = bm
         nl = 1
     elif d == 2:
@@ -164,7 +379,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, xo):
             w2 = 0.0
         quad[0, 0], quad[0, 1], quad[0, 2] = p, r, w2
         nq = 1
-    else:
+    else:                               # d == 3
         M = np.zeros((3, 3))
         if z == 1:
             M[0, 1] = 1.0
@@ -286,22 +501,19 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, xo):
     return 0
 
 
-#: width of a row of expsum_kernel's output
-WIDTH = 4 + 2 * LMAX + 4 * KMAX
-
-
 @njit(error_model="numpy")
 def expsum_kernel(kinf, b, k, tau, m, v0, g, xo, status):
-    """:func:`expsum_one` of ``N`` cases: ``xo`` (N, WIDTH), ``status`` (N,)."""
+    """:func:`expsum_one` of ``N`` cases: ``xo`` (N, width_of(n)), ``status`` (N,)."""
     N, n = k.shape
     lam = np.empty(max(n, 1))
     quad = np.empty((3, 3))
-    lin = np.empty(4)
+    lin = np.empty(n + 4)
+    srt = np.empty((4, max(n, 1)))
     for i in range(N):
-        for j in range(WIDTH):
+        for j in range(xo.shape[1]):
             xo[i, j] = 0.0
         status[i] = expsum_one(kinf[i], b[i], k[i], tau[i], m[i], v0[i], g[i], lam, quad, lin,
-                               xo[i])
+                               srt, xo[i])
 
 
 @njit(error_model="numpy")
@@ -309,6 +521,7 @@ def _load_xo(xo, m, g, H, X):
     """Pack the ExpSum ``xo`` of x and that of F = m (g - x'') (the
     coefficients of numpy's ``x.derivative(2).scale(-m, m g)``) into ``H``,
     ``X`` (layout of :mod:`._kernel_events`); returns (L, K)."""
+    LMAX = (xo.shape[0] - 4 - 4 * KMAX) // 2
     L = int(xo[2])
     K = int(xo[3])
     o = 4 + 2 * LMAX
@@ -349,19 +562,21 @@ def characteristics_kernel(sep_force, kinf, b, k, tau, m, v0, g, res, status):
     restitution, max_displacement, time_of_max_displacement, max_force,
     time_of_max_force); ``status`` non-zero where the case is handed back."""
     N, n = k.shape
+    LMAX = max(3, n + 2)
     lam = np.empty(max(n, 1))
     quad = np.empty((3, 3))
-    lin = np.empty(4)
-    xo = np.empty(WIDTH)
+    lin = np.empty(n + 4)
+    srt = np.empty((4, max(n, 1)))
+    xo = np.empty(4 + 2 * LMAX + 4 * KMAX)
     W = np.empty((6, _CHUNK + 1))
     out = np.empty(5)
     H = np.empty((6, 2 + LMAX + 2 * KMAX))
     X = np.empty(LMAX + 4 * KMAX)
     B = np.empty(LMAX + 2 * KMAX)
     for i in range(N):
-        for j in range(WIDTH):
+        for j in range(xo.shape[0]):
             xo[j] = 0.0
-        st = expsum_one(kinf[i], b[i], k[i], tau[i], m[i], v0[i], g[i], lam, quad, lin, xo)
+        st = expsum_one(kinf[i], b[i], k[i], tau[i], m[i], v0[i], g[i], lam, quad, lin, srt, xo)
         if st == 0:
             L, K = _load_xo(xo, m[i], g[i], H, X)
             st = events_one(sep_force, H, X, B, L, K, W, out)
@@ -388,7 +603,8 @@ def compiled_x(kinf, b, k, tau, m, v0, g):
     as ``linear._pad_concat`` pads, and the indices of the cases handed back
     (their rows are placeholders)."""
     N, n = k.shape
-    xo = np.empty((N, WIDTH))
+    LMAX = lmax_of(n)
+    xo = np.empty((N, width_of(n)))
     status = np.zeros(N, dtype=np.int64)
     f = np.ascontiguousarray
     expsum_kernel(f(kinf, float), f(b, float), f(k, float), f(tau, float), f(m, float),
