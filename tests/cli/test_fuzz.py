@@ -181,3 +181,36 @@ def test_jobs_run_the_shards_and_sum_their_counts(tmp_path, capsys):
                       "--progress", "0", "--json", str(one)]) == 0
     s = json.loads(one.read_text())["units"]
     assert (s["inputs"], s["seed"]) == (150, 3002)
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
+def test_a_second_ctrl_c_after_the_block_prints_no_second_line(monkeypatch, capsys):
+    """signals entry (seed 20261217 slice): SIGTERM, then SIGINT 0.6 ms later,
+    landing once ``interrupts()`` had restored Python's own SIGINT handler: the
+    KeyboardInterrupt it raised was caught by ``run`` and printed a second
+    ``viscoimpact: interrupted``.  One line, the status of the first signal."""
+    from viscoimpact import _files
+    from viscoimpact.cli import _common
+
+    real_restore = _files._restore
+
+    def restore_then_ctrl_c(saved):
+        real_restore(saved)
+        signal.raise_signal(signal.SIGINT)      # Python's handler: KeyboardInterrupt
+
+    def command(args, out):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(10 ** 6):                 # the handler raises in here
+            pass
+        return 0
+
+    def build_parser():
+        import argparse
+        p = argparse.ArgumentParser()
+        p.set_defaults(func=command)
+        return p
+
+    monkeypatch.setattr(_files, "_restore", restore_then_ctrl_c)
+    code = _common.run(build_parser, [])
+    err = capsys.readouterr().err
+    assert (code, err) == (143, "viscoimpact: interrupted\n")

@@ -325,16 +325,21 @@ def run(build_parser, argv=None):
     an interrupted command prints exactly ``viscoimpact: interrupted`` on
     stderr (``--verbose`` adds the traceback)."""
     verbose = "--verbose" in (sys.argv[1:] if argv is None else argv)
+    said = None                                # the status of the line printed
     try:
         with interrupts():
             try:
                 code = _run(build_parser, argv)
             except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP (Interrupted);
-                return _interrupted(exc, verbose)   # (a second signal is ignored here)
+                said = _interrupted(exc, verbose)   # (a second signal is ignored here)
+                return said
             if received_signal() is not None:  # caught on the way, but it was received
-                return _interrupted(Interrupted(received_signal()), verbose)
+                said = _interrupted(Interrupted(received_signal()), verbose)
+                return said
             return code
-    except KeyboardInterrupt as exc:           # one held back to the end of the block
+    except KeyboardInterrupt as exc:           # one held back to the end of the block,
+        if said is not None:                   # or a second Ctrl-C once the handlers are
+            return said                        # restored (fuzz signals: a second line)
         return _interrupted(exc, verbose)
 
 
