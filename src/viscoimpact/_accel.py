@@ -18,11 +18,23 @@ API (small on purpose)
     ``VISCOIMPACT_NO_NUMBA=1``, the plain Python function is called (slow:
     callers should prefer their numpy path then, see :func:`enabled`).
     ``wrapper.py_func`` is the undecorated function.
-``enabled()``
-    ``True`` when numba is installed and not disabled by the environment
-    variable ``VISCOIMPACT_NO_NUMBA`` (any value but ``""``/``"0"``).  The
-    variable is read on every call (tests may set it at run time); the import
-    of numba is attempted once.
+``enabled(n=None, per_case=..., per_call=...)``
+    Without ``n``: ``True`` when numba is installed and not disabled by the
+    environment variable ``VISCOIMPACT_NO_NUMBA`` (any value but
+    ``""``/``"0"``); numba is imported.  With ``n`` (the cases of a call) it
+    is the dispatchers' question "kernel or numpy for this call?", answered
+    without importing numba while the numpy path is cheaper: importing numba
+    and loading a kernel's cache costs ~0.35 s on an idle machine (~1-4
+    CPU-s under load), which a process solving one case (a CLI command, a
+    scalar call) never earns back.  The numpy path's estimated cost of the
+    call (``per_call + per_case n`` seconds) is added to an account; the
+    kernels are used once numba is loaded, or once the account (this call
+    included) reaches :data:`BUDGET` -- a ski-rental rule: a process never
+    pays more than about twice the better of the two choices.  Set
+    ``VISCOIMPACT_NUMBA=1`` to use the kernels for every call (the tests of
+    the kernels, benchmarks); ``VISCOIMPACT_NO_NUMBA=1`` never.  The
+    variables are read on every call (tests may set them at run time); the
+    import of numba is attempted once.
 ``active_path()``
     ``"numba"`` or ``"numpy"``: which path the library's dispatchers take.
 ``numba_version()``
@@ -39,13 +51,21 @@ touch the modules that import its kernels (or clear ``__pycache__``).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
-__all__ = ["njit", "enabled", "active_path", "numba_version"]
+__all__ = ["njit", "enabled", "active_path", "numba_version", "available", "BUDGET"]
 
 _ENV = "VISCOIMPACT_NO_NUMBA"
+_FORCE = "VISCOIMPACT_NUMBA"
 _numba = None          # the module once imported
 _tried = False         # import attempted
+_found = None          # numba installed (find_spec, without importing it)
+#: numpy-path seconds a process may spend before the kernels are loaded: the
+#: cost of importing numba and loading a kernel's cache (0.35 s idle, measured
+#: 1.9 + 2.1 s under load 8: docs/performance.md)
+BUDGET = 0.5
+_spent = 0.0           # estimated numpy-path seconds so far
 
 
 def _import_numba():
@@ -64,9 +84,35 @@ def _disabled():
     return os.environ.get(_ENV, "") not in ("", "0")
 
 
-def enabled():
-    """``True`` if compiled kernels are used (numba present, not disabled)."""
-    return not _disabled() and _import_numba() is not None
+def available():
+    """``True`` if numba is installed and not disabled -- without importing it."""
+    global _found
+    if _disabled():
+        return False
+    if _found is None:
+        if _tried:
+            _found = _numba is not None
+        else:
+            _found = importlib.util.find_spec("numba") is not None
+    return _found
+
+
+def enabled(n=None, per_case=1e-4, per_call=2e-3):
+    """``True`` if compiled kernels are used (numba present, not disabled);
+    with ``n``: for a call of ``n`` cases whose numpy path costs about
+    ``per_call + per_case * n`` seconds (see the module docstring)."""
+    global _spent
+    if n is None or _numba is not None:
+        return not _disabled() and _import_numba() is not None
+    if not available():
+        return False
+    if os.environ.get(_FORCE, "") not in ("", "0"):
+        return _import_numba() is not None
+    cost = per_call + per_case * n
+    if _spent + cost < BUDGET:
+        _spent += cost
+        return False
+    return _import_numba() is not None
 
 
 def active_path():

@@ -500,7 +500,7 @@ def _lean_compiled(kinf, b, k, tau, m, v0, g, separation):
     magnitudes that :func:`_units` rescales, judged with a margin; branches
     that ``merge_branches`` changes; a case the kernel hands back)."""
     n = len(k)
-    if n > 1 or not _accel.enabled():
+    if n > 1 or not _accel.enabled(1, per_case=0.0, per_call=3e-3):
         return None
     k0 = kinf + sum(k)
     if any(ki <= _NEGLIGIBLE * k0 for ki in k):
@@ -829,7 +829,7 @@ def _general(model, m, v0, g, separation, shape, cases=None):
     if cases is None:
         _, cases = flat_cases(model.to_prony(), m, v0, g, shape)
     scaled, (eT, eM, eL), (kinf, b, k, tau, mm, vv, gg) = _units(cases)
-    compiled = _accel.enabled()
+    compiled = _accel.enabled(N)
     for s in range(0, N, _BLOCK):
         sl = slice(s, min(N, s + _BLOCK))
         blk = tuple(a[sl] for a in (kinf, b, k, tau, mm, vv, gg))

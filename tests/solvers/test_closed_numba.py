@@ -22,6 +22,13 @@ pytest.importorskip("numba")
 if not _accel.enabled():
     pytest.skip("the accelerator is disabled (VISCOIMPACT_NO_NUMBA)", allow_module_level=True)
 QUANTS = closed.QUANTITIES
+
+
+@pytest.fixture(autouse=True)
+def _kernels_for_every_size(monkeypatch):
+    """The compiled loops even for small calls (``_accel.enabled(n)`` takes
+    the numpy path below its budget while numba is not loaded)."""
+    monkeypatch.setenv("VISCOIMPACT_NUMBA", "1")
 imp = sys.modules["viscoimpact.impact"]
 
 

@@ -32,6 +32,13 @@ pytestmark = pytest.mark.skipif(not _accel.enabled(),
 RTOL = 1e-12
 
 
+@pytest.fixture(autouse=True)
+def _kernels_for_every_size(monkeypatch):
+    """The kernels even for the small calls here (``_accel.enabled(n)``
+    would take the numpy path below its budget in a fresh process)."""
+    monkeypatch.setenv("VISCOIMPACT_NUMBA", "1")
+
+
 def _both(monkeypatch, model, m, v0, g, separation):
     monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
     ref = vi.impact(model, m, v0, g=g, separation=separation)

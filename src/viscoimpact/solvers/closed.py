@@ -84,7 +84,7 @@ def kelvin_voigt_characteristics(k, b, m, v0, chunk=16384, out=None):
     written into ``out`` (name -> array) if given."""
     n = k.size
     out = _outputs(n, out)
-    if _accel.enabled():
+    if _accel.enabled(np.size(k), per_case=1e-7, per_call=1e-5):
         fused_into("kelvin_voigt", k, b, m, v0, out)
         return out
     C = min(chunk, n)
@@ -135,7 +135,7 @@ def maxwell_characteristics(k, b, m, v0, chunk=16384, out=None):
     :func:`kelvin_voigt_characteristics`)."""
     n = k.size
     out = _outputs(n, out)
-    if _accel.enabled():
+    if _accel.enabled(np.size(k), per_case=1e-7, per_call=1e-5):
         fused_into("maxwell", k, b, m, v0, out)
         return out
     C = min(chunk, n)
@@ -349,7 +349,7 @@ def fused_into(kind, k, b, m, v0, out, rebound=None):
     values are proved to pass the result check of ``impact`` (the compiled
     loop checks each as it goes), False if that is not known (the caller
     checks them; ``rebound`` is then not written either)."""
-    if not _accel.enabled():
+    if not _accel.enabled(np.size(k), per_case=1e-7, per_call=1e-5):
         fn = kelvin_voigt_characteristics if kind == "kelvin_voigt" else maxwell_characteristics
         fn(k, b, m, v0, out=out)
         return False

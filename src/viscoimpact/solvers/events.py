@@ -106,7 +106,7 @@ def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
     hands back (an envelope underflowing before the crossing, a grid leaving
     the double range or longer than ``_MAX_POINTS``) are searched here.
     """
-    if t_start is None and _accel.enabled() and x.n:
+    if t_start is None and x.n and _accel.enabled(x.n):
         sep = 1 if (target is F and dtarget is dF) else 0 if (target is x and dtarget is v) else -1
         if sep >= 0 and _same_exponents(x, F):
             return _find_events_kernel(bool(sep), target, dtarget, x, v, F, dF, ddF)

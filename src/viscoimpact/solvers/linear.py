@@ -844,11 +844,10 @@ class _CompiledSolution(LinearImpactSolution):
 
 def _solution(kinf, b, k, tau, m, v0, g):
     """The exact solution of cases without (nearly) equal relaxation times:
-    ``x`` from the compiled kernel where numba is active and the
-    characteristic polynomial has degree <= 3 (cases it hands back, and all
-    others, by the numpy path)."""
-    N, n = k.shape
-    if N and (n <= 1 or n == 2 and not np.all(kinf > 0)) and _accel.enabled():
+    ``x`` from the compiled kernel where numba is active (the cases it hands
+    back by the numpy path)."""
+    N = k.shape[0]
+    if N and _accel.enabled(N):
         x, back = compiled_x(kinf, b, k, tau, m, v0, g)
         if back.size:
             ok = np.setdiff1d(np.arange(N), back)
@@ -864,8 +863,8 @@ def linear_solution(kinf, b, k, tau, m, v0, g):
     :class:`MergedImpactSolution` where relaxation times are (nearly) equal.
 
     With numba (:mod:`viscoimpact._accel`) ``x`` is made by the compiled
-    kernel :mod:`._kernel_linear` (polynomials of degree <= 3; identical to
-    the numpy path to round-off); ``VISCOIMPACT_NO_NUMBA=1`` forces numpy."""
+    kernel :mod:`._kernel_linear` (any Prony series; the same to round-off
+    as the numpy path); ``VISCOIMPACT_NO_NUMBA=1`` forces numpy."""
     groups = merge_branches(k, tau, kinf)
     if groups is None:
         return _solution(kinf, b, k, tau, m, v0, g)
