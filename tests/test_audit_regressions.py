@@ -702,3 +702,210 @@ def test_relaxation_stiffness_of_a_tiny_relaxation_time_warns_never():
         k = vi.Maxwell(25.944541509967955, 2.2250738585072014e-308).relaxation_stiffness(
             [0.0, 1e-300, 1.0])
     assert k.tolist() == [25.944541509967955, 0.0, 0.0]
+
+
+# ---------------------------------------------------------------------------
+# fuzz/fuzz_library.py seed 145 (2b041af): layers whose rates are 1e85-1e91
+# apart (inputs 3016, 11837, 69039), a layer dropped from rest (24055), and
+# the overflow of the force's second derivative (50488)
+# ---------------------------------------------------------------------------
+_EVENTS = sys.modules["viscoimpact.solvers.events"]
+
+#: (model, m, kwargs of impact): the fast branches relax 1e85-1e91 times faster
+#: than the contact oscillates, under gravity that makes the force touch zero
+#: once per period without crossing
+_TOUCHING = [
+    (vi.StandardSolid(6764.0681136937665, 2914.0238045540386, 0.0007144757811490963),
+     3.6872119260729454e+175, dict(h0=0.0001287625716816873, g=0.06630207549508373)),
+    (vi.Prony(3984364.0713534607, [11913322.56826917, 665917.591836282],
+              [7.633620493712163e-05, 0.009715596881196267], b=40.52622730656514),
+     2.143106198702298e+181, dict(h0=0.09362573240502925, g=669.1072768668545,
+                                  separation="overlap")),
+    (vi.StandardSolid(235364.48890594655, 102145.46390420206, 3.689111560087896e-05),
+     2.9468719712893184e+163, dict(v0=0.07048822825616395, g=4611686018427387904.0,
+                                   separation="overlap")),
+]
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("case", range(len(_TOUCHING)))
+def test_far_apart_rates_touching_zero_settle(case, numpy_path, monkeypatch):
+    """Each ran > 60 CPU-s into the grid-point RuntimeError: the dip of the
+    force (or penetration) below zero was round-off (100 eps of its size) and
+    no crossing by the search's tolerance, but above the 64 eps of lim that the
+    proof of ExpSum.asymptote_sign_time allowed.  The search must settle them
+    within 3000 grid points now.  The fast branches act as a dashpot of
+    negligible damping: x = c (1 - cos wt) + (v0/w) sin wt, w = sqrt(kinf/m),
+    c = m g/kinf, whose maximum is c + sqrt(c^2 + (v0/w)^2) at
+    (pi - atan2(v0/w, c))/w, with the force kinf x there (v = 0)."""
+    model, m, kw = _TOUCHING[case]
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    monkeypatch.setattr(_EVENTS, "_MAX_POINTS", 3000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(model, m, **kw)
+    p = model.to_prony()
+    kinf, g = float(p.kinf), kw["g"]
+    v0 = vi.v0_from_drop_height(kw["h0"], g) if "h0" in kw else kw["v0"]
+    w = math.sqrt(kinf / m)
+    c, a = m * g / kinf, v0 / w
+    assert not bool(r.rebound) and float(r.duration) == math.inf
+    assert float(r.max_displacement) == pytest.approx(c + math.hypot(c, a), rel=1e-9)
+    # every peak is the same to round-off (the damping is 1e-90 of w): the time
+    # is that of one of them
+    j = (float(r.time_of_max_displacement) * w - (math.pi - math.atan2(a, c))) / (2 * math.pi)
+    assert abs(j - round(j)) < 1e-9 and 0 <= round(j) < 10
+    assert float(r.max_force) == pytest.approx(kinf * (c + math.hypot(c, a)), rel=1e-9)
+
+
+def _from_rest_reference(kinf, k, tau, b, m, g, t_end):
+    """Independent DOP853 (rtol 1e-11) of a Prony layer from rest under gravity
+    (v0 = 0), in the time unit sqrt(m/k0), length g T^2, force m g; returns the
+    times [s] and values [N] of the extrema of F and the penetration [m] at
+    the end, with its largest value over the run."""
+    from scipy.integrate import solve_ivp
+    k0 = kinf + sum(k)
+    T = math.sqrt(m / k0)
+    ka, be = kinf * T * T / m, b * T / m
+    kap, th = np.array(k) * T * T / m, T / np.array(tau)
+
+    def rhs(s, y):
+        phi = ka * y[0] + be * y[1] + y[2:].sum()
+        return np.concatenate([[y[1], 1.0 - phi], kap * y[1] - th * y[2:]])
+
+    def dphi(s, y):
+        d = rhs(s, y)
+        return ka * d[0] + be * d[1] + d[2:].sum()
+    sol = solve_ivp(rhs, (0.0, t_end / T), np.zeros(2 + len(k)), method="DOP853",
+                    rtol=1e-11, atol=1e-16, events=[dphi], dense_output=True)
+    ye = sol.y_events[0]
+    F = (ka * ye[:, 0] + be * ye[:, 1] + ye[:, 2:].sum(axis=1)) * m * g
+    return sol.t_events[0] * T, F, sol.y[0] * g * T * T
+
+
+def test_layer_dropped_from_rest_settles_its_creep(monkeypatch):
+    """Input 24055 ran > 60 CPU-s into the grid-point RuntimeError: the impact
+    has no rebound and the penetration creeps to the static deflection m g/kinf
+    at a rate 1e-5 of the decay rate of its oscillation, so the maxima phase
+    waited for the creep (~1e6 s) to fall below round-off while resolving the
+    oscillation.  ExpSum.below_limit_time proves at once that the penetration
+    stays below its limit (the slow term is negative and dominates the rest),
+    so the supremum is the limit, approached as t -> inf."""
+    kinf, k, tau, b = 679.0539284740895, [1e8, 174.41270229425135], \
+        [0.3896278236094566, 0.14177132512377297], 0.4740783469304441
+    m, g = 2.9876731370749865, 114.87587257
+    model = vi.Prony(kinf, k, tau, b=b)
+    te, Fe, x = _from_rest_reference(kinf, k, tau, b, m, g, 0.05)
+    for numpy_path in (False, True):
+        with monkeypatch.context() as mp:
+            if numpy_path:
+                mp.setenv("VISCOIMPACT_NO_NUMBA", "1")
+            mp.setattr(_EVENTS, "_MAX_POINTS", 3000)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                r = vi.impact(model, m, 5e-324, g=g)
+        assert not bool(r.rebound) and float(r.duration) == math.inf
+        # the first maximum of the force is the largest (the oscillation decays)
+        assert Fe[0] == Fe.max() and Fe[1::2].min() > 0.5          # no rebound in the run
+        assert float(r.max_force) == pytest.approx(Fe[0], rel=1e-9)
+        assert float(r.time_of_max_force) == pytest.approx(te[0], rel=1e-9)
+        # the supremum of the penetration: the static deflection, never reached
+        assert float(r.max_displacement) == pytest.approx(m * g / kinf, rel=1e-9)
+        assert float(r.time_of_max_displacement) == math.inf
+        assert x.max() < m * g / kinf
+
+
+def test_below_limit_time():
+    from viscoimpact.solvers.expsum import ExpSum
+
+    def es(c0, mu, a, beta, w2, P, Q):
+        f = (lambda v: np.array([[v]]))
+        return ExpSum(np.array([c0]), np.array([0.0]), f(mu), f(a), f(beta), f(w2), f(P), f(Q))
+    t = np.array([1.0])
+    # y = 1 - exp(-1e-5 t) + 0.5 exp(-t) cos(t): the oscillation stays below the creep
+    assert es(1.0, -1e-5, -1.0, 1.0, 1.0, 0.5, 0.5).below_limit_time(t)[0]
+    # ... but not where it is larger (at t = 0.1, 0.5 exp(-0.1) > exp(-1e-6) is false,
+    # 1.5 exp(-0.1) is larger)
+    assert not es(1.0, -1e-5, -1.0, 1.0, 1.0, 1.5, 0.0).below_limit_time(np.array([0.1]))[0]
+    # a positive slow term (a creep from above), or one that is not the slowest
+    assert not es(1.0, -1e-5, 1.0, 1.0, 1.0, 0.5, 0.0).below_limit_time(t)[0]
+    assert not es(1.0, -2.0, -1.0, 1.0, 1.0, 0.5, 0.0).below_limit_time(t)[0]
+
+
+#: input 50488: two branches 9 % apart relaxing 4e89 times faster than the
+#: contact oscillates (F'' overflowed: 'overflow encountered in multiply')
+_FAST = (vi.Prony(38918.26858388816, [146534.58803340452, 146534.58803340452],
+                  [0.002382255120535348, 0.002614262579266292], b=89.64421088581805),
+         2.7591815511041336e+179, 0.01402148177907596)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+def test_fast_branches_force_warns_never_and_is_the_elastic_limit(numpy_path, monkeypatch):
+    """The force was m(g - x''), which multiplies the round-off of the fast
+    residues of x by the squared rate (1e179): F'' overflowed, and the force
+    was garbage of 1e75 times its size during the fast transient.  It is made
+    from the branch numerators now.  The branches act as a dashpot b + sum k_i
+    tau_i = 821 N s/m, negligible for this mass: an elastic impact on kinf."""
+    model, m, v0 = _FAST
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(model, m, v0)
+        r.force(np.array([0.0, 1e-3, 1.0]))
+    kinf = 38918.26858388816
+    w = math.sqrt(kinf / m)
+    assert bool(r.rebound)
+    assert float(r.duration) == pytest.approx(math.pi / w, rel=1e-12)
+    assert float(r.restitution) == pytest.approx(1.0, abs=1e-12)
+    assert float(r.max_displacement) == pytest.approx(v0 / w, rel=1e-12)
+    assert float(r.max_force) == pytest.approx(kinf * v0 / w, rel=1e-12)
+    assert float(r.time_of_max_force) == pytest.approx(0.5 * math.pi / w, rel=1e-9)
+
+
+def _dashpot_limit_cases(seed, n):
+    """Prony layers (m = 1, v0 = 1) with two branches relaxing 1e20..1e60
+    times faster than the contact, half of them 10 % apart, with and without
+    a dashpot and gravity."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        S = 10 ** rng.uniform(20, 60)
+        kinf, k1 = 10 ** rng.uniform(-1, 1), 10 ** rng.uniform(-1, 1)
+        k2 = k1 if rng.random() < 0.5 else 10 ** rng.uniform(-1, 1)
+        t1 = 1.0 / S
+        t2 = 1.1 * t1 if rng.random() < 0.5 else t1 * 10 ** rng.uniform(-3, 3)
+        b = 0.0 if rng.random() < 0.4 else 10 ** rng.uniform(-3, 0.5)
+        g = 0.0 if rng.random() < 0.5 else 10 ** rng.uniform(-2, 0)
+        out.append((kinf, (k1, k2), (t1, t2), b, g))
+    return out
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("case", _dashpot_limit_cases(145, 12))
+def test_fast_branches_are_their_dashpot(case, numpy_path, monkeypatch):
+    """Branches relaxing 1e20..1e60 times faster than the contact are a
+    dashpot k_i tau_i to round-off: the impact is that of a Kelvin-Voigt layer
+    (kinf, b + sum k_i tau_i), whose reference is integrated independently.
+    With numba the fused kernel gave max_force = 5e28 N for 1.27 N, and a
+    duration 1e-39 s with a restitution -1 (its force m(g - x'')); such cases
+    take the numpy path now (solvers.branches.fast_relaxation)."""
+    kinf, k, tau, b, g = case
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, list(k), list(tau), b=b), 1.0, 1.0, g=g)
+    b_eff = b + k[0] * tau[0] + k[1] * tau[1]
+    if b > 0:
+        ref = reference_impact(Case(kinf, b_eff, (), (), 1.0, 1.0, g))
+    else:
+        # b_eff ~ 1e-20: elastic, x = c - A cos(wt + phi), c = g/w^2 (no
+        # reference integration: its transient would never decay)
+        w = math.sqrt(kinf)
+        c, A, phi = g / kinf, math.hypot(g / kinf, 1.0 / w), math.atan2(1.0 / w, g / kinf)
+        ref = dict(duration=(2 * math.pi - 2 * phi) / w, restitution=1.0,
+                   max_displacement=c + A, time_of_max_displacement=(math.pi - phi) / w,
+                   max_force=kinf * (c + A), time_of_max_force=(math.pi - phi) / w)
+    assert _max_err(r, ref, 1e-6) < 1e-8

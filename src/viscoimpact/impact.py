@@ -27,7 +27,7 @@ from ._validate import check_finite_result, derived, time_scales_in_bounds, time
 from ._validate import check_time_scales as _check_time_scales
 from .solvers.closed import fused_into, kelvin_voigt_scalar, maxwell_scalar
 from .solvers.events import find_events
-from .solvers.linear import _NEGLIGIBLE, flat_cases, linear_solution, merge_branches
+from .solvers.linear import _NEGLIGIBLE, flat_cases, linear_solution, needs_numpy
 from .solvers._kernel_linear import characteristics_kernel
 from . import _accel
 from .models.linear import KelvinVoigt, LinearModel, Maxwell, Prony, StandardSolid
@@ -860,10 +860,10 @@ def _compiled_characteristics(blk, separation, out, sl):
     search and the restitution in one loop per case), written into
     ``out[name][sl]``.  Returns the indices (within the block) of the cases it
     handed back, for the numpy path; None if it does not apply to the block
-    (relaxation times that ``merge_branches`` merges: the numpy path, which
-    compiles per group)."""
+    (``solvers.linear.needs_numpy``: relaxation times that ``merge_branches``
+    merges, or fast ones whose force the kernel's m(g - x'') loses)."""
     kinf, b, k, tau, mm, vv, gg = blk
-    if merge_branches(k, tau, kinf) is not None:
+    if needs_numpy(kinf, k, tau, mm):
         return None
     n = kinf.size
     res = np.empty((n, 6))

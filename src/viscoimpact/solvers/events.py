@@ -372,7 +372,11 @@ def _maxima_settled(xs, Fs, t, x_m, t_m, F_M, t_M, ii):
         b_ii = best[ii]
         top = np.maximum(b_ii, lim)
         ok = (lim + bnd <= top * (1 + 1e-14)) | (bnd <= 1e-14 * np.abs(lim))
-        ok = ok | creep
+        # below the limit from t on (a creep to it from below): the supremum is
+        # the limit, long before the creep has decayed below round-off (a Prony
+        # layer dropped from rest, whose creep rate is 1e-5 of its oscillation's
+        # decay rate, walked 400000 grid points)
+        ok = ok | creep | s.below_limit_time(t)
         done &= ok
         # where the limit is the supremum, record it
         # a "maximum" within round-off of the limit is the limit itself (late

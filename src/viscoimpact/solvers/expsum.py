@@ -259,6 +259,38 @@ class ExpSum:
         h = np.where(alive, fraction * np.pi / np.where(om > 0, om, 1.0), np.inf)
         return np.min(h, axis=1)
 
+    def below_limit_time(self, t):
+        r"""``True`` where, from ``t`` on, ``y`` provably stays below its limit
+        :math:`c_0` (``c1 = 0``): the slowest transient term is a single real
+        exponential :math:`a_s e^{-r_s t}` with :math:`a_s < 0`, strictly slower
+        than the rest, and a bound of the rest in its frame,
+        :math:`\sup_{t' \ge t} e^{r_s t'}|\mathrm{rest}(t')|` (the transient
+        bound of the rest shifted by :math:`r_s`), is below :math:`|a_s|`.
+
+        Used to settle a supremum that is the limit, approached from below (a
+        layer creeping to its static deflection under gravity), without
+        waiting for the creep to decay below round-off."""
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+            return self._below_limit_time(np.asarray(t, dtype=float))
+
+    def _below_limit_time(self, t):
+        if not self.mu.shape[1]:
+            return np.zeros(self.n, dtype=bool)
+        rates_lin = np.where(self.a != 0, -self.mu, np.inf)
+        j = np.argmin(rates_lin, axis=1)
+        rows = np.arange(self.n)
+        r_s = rates_lin[rows, j]
+        a_s = self.a[rows, j]
+        drop = np.arange(self.mu.shape[1])[None, :] == j[:, None]
+        # the slow term itself: a zero coefficient at the same exponent (its
+        # shifted exponent is 0, not -inf times t)
+        others = ExpSum(np.zeros(self.n), np.zeros(self.n), self.mu,
+                        np.where(drop, 0.0, self.a), self.beta, self.w2, self.P, self.Q)
+        slower = (r_s > 0) & np.isfinite(r_s) & (r_s < others.slowest_rate() * (1 - 1e-9))
+        r_safe = np.where(slower, r_s, 0.0)
+        bound = others.shifted(r_safe).transient_bound(t)
+        return (self.c1 == 0) & (a_s < 0) & slower & (bound < -a_s)
+
     def asymptote_sign_time(self, t):
         """``True`` where, from ``t`` on, ``y`` provably keeps the sign it tends to.
 
@@ -272,11 +304,15 @@ class ExpSum:
 
     def _asymptote_sign_time(self, t):
         lim = self.c0 + self.c1 * t
-        # y >= lim - bound > -64 eps lim from t on: below zero by round-off at
-        # most, which the event search treats as a touch, never as a crossing
-        # (an undamped pair -- its damping below round-off -- that touches zero
-        # every period could otherwise never be settled)
-        ok = (self.c1 >= 0) & (lim > 0) & (self.transient_bound(t) < lim * (1 + _TOUCH))
+        # y(t') >= lim - bound(t') >= -64 eps (|c0| + bound(t')) for every t' >= t
+        # (the bound does not grow): below zero by round-off at most, which the
+        # event search treats as a touch, never as a crossing -- the same
+        # tolerance as its crossing test, so an undamped pair (its damping below
+        # round-off) whose dip is a touch there is settled here (with 64 eps of
+        # lim only, a dip of 100 eps of c0, the round-off of a standard solid
+        # whose rates are 1e89 apart, walked 400000 grid points)
+        bnd = self.transient_bound(t)
+        ok = (self.c1 >= 0) & (lim > 0) & (bnd * (1 - _TOUCH) < lim + _TOUCH * np.abs(self.c0))
         # slowest term real and positive, strictly slower than the rest
         if self.mu.shape[1]:
             # padded terms (zero coefficient) never count as the slowest

@@ -37,9 +37,11 @@ import numpy as np
 
 from .. import _accel
 from ._kernel_linear import compiled_x
+from .branches import _NEGLIGIBLE, fast_relaxation, merge_branches, needs_numpy  # noqa: F401
 from .expsum import ExpSum
 
-__all__ = ["LinearImpactSolution", "solve_linear", "linear_solution", "merge_branches"]
+__all__ = ["LinearImpactSolution", "solve_linear", "linear_solution", "merge_branches",
+           "needs_numpy", "fast_relaxation"]
 
 
 # ---------------------------------------------------------------------------
@@ -395,6 +397,12 @@ def _pad_concat(parts, idxs, N):
     return out
 
 
+def _add(a, b):
+    """Sum of two ExpSums with the same exponents."""
+    return ExpSum(a.c0 + b.c0, a.c1 + b.c1, a.mu, a.a + b.a, a.beta, a.w2, a.P + b.P,
+                  a.Q + b.Q)
+
+
 class LinearImpactSolution:
     """Exact contact-phase solution of ``N`` linear impacts (flattened).
 
@@ -423,6 +431,7 @@ class LinearImpactSolution:
         self.F0 = np.zeros((N, n)) if F0 is None else np.asarray(F0, dtype=float)
         self._classes = self._make_classes()  # (idx, z, groups)
         self._branch = {}
+        self._force = None
         if x0 is None and F0 is None:
             self.x = self._expsum(lambda sl: _Numerator(
                 [(self.v0[sl], self.g[sl])] +
@@ -613,8 +622,38 @@ class LinearImpactSolution:
 
     # -- derived histories ----------------------------------------------------
     def force(self):
-        r"""Contact force :math:`F = m(g - \ddot x)` [N] as an ExpSum."""
-        return self.x.derivative(2).scale(-self.m, self.m * self.g)
+        r"""Contact force :math:`F = k_\infty x + b\dot x + \sum_i F_i` [N] as
+        an ExpSum (the same exponents as ``x``; equal to :math:`m(g - \ddot x)`).
+
+        From a layer at rest (``x0``, ``F0`` zero) each branch force has the
+        numerator :math:`k_i (v_0 s + g)\prod_{j\ne i}(s + 1/\tau_j)`, a product
+        of linear factors, so its residue at a root near :math:`-1/\tau_i` is
+        accurate to round-off.  :math:`m(g - \ddot x)` multiplies the
+        round-off of that residue in ``x`` by the squared rate: relaxation
+        rates 1e10 times the contact's left the force garbage of 1e-5 of its
+        size during the fast transient, 1e89 times garbage of 1e75 (and its
+        second derivative overflowed)."""
+        if self._force is None:
+            if self.n and not (np.any(self.x0) or np.any(self.F0)):
+                F = self.x.derivative().scale(self.b, 0.0)
+                F = _add(F, self.x.scale(self.kinf))
+                for i in range(self.n):
+                    F = _add(F, self._rest_branch_force(i))
+                self._force = F
+            else:
+                self._force = self.x.derivative(2).scale(-self.m, self.m * self.g)
+        return self._force
+
+    def _rest_branch_force(self, i):
+        """:meth:`branch_force` from rest, from its factored numerator."""
+        n = self.n
+
+        def num(sl):
+            one = np.ones(len(sl))
+            fac = [(self.v0[sl], self.g[sl])] + [(one, 1.0 / self.tau[sl, j])
+                                                 for j in range(n) if j != i]
+            return _Numerator(fac, lead=self.k[sl, i])
+        return self._expsum(num, dz=1)
 
     def branch_force(self, i):
         r"""Force :math:`F_i(t)` [N] in Maxwell branch ``i`` as an ExpSum.
@@ -671,128 +710,6 @@ def solve_linear(prony, m, v0, g):
     return shape, linear_solution(*cases)
 
 
-# ---------------------------------------------------------------------------
-# equal and nearly equal relaxation times
-# ---------------------------------------------------------------------------
-#: branches whose relaxation rates differ by at most this relative gap are
-#: chained into one cluster
-_CLUSTER_GAP = 0.05
-#: largest relative change of the relaxation stiffness that a merge may make
-_MERGE_TOL = 1e-11
-#: branches stiffer than this fraction of k0 only are kept (below: round-off)
-_NEGLIGIBLE = 1e-16
-
-
-def _gauss_bound(s, q):
-    r"""Bound of :math:`|k(t) - k_q(t)|/K` for the ``q``-node Gauss rule of a
-    cluster of rates of relative spread ``s``: the quadrature error of
-    :math:`e^{-\lambda t}`, whose :math:`2q`-th derivative in :math:`\lambda`
-    is :math:`t^{2q}e^{-\lambda t}`, maximised over :math:`t`."""
-    n = 2 * q
-    return s ** n * (n / np.e) ** n / math.factorial(n)
-
-
-def _gauss_nodes(lam, w, q):
-    """``q``-node Gauss rule of the discrete measure ``sum w_i delta(lam_i)``
-    (Stieltjes recurrence in the scaled variable u in [0, 1], Golub-Welsch):
-    returns (rates, weights)."""
-    lo, span = lam[0], lam[-1] - lam[0]
-    u = (lam - lo) / span
-    a, bb = np.zeros(q), np.zeros(q)
-    p_prev, p = np.zeros_like(u), np.ones_like(u)
-    norm_prev = 1.0
-    for j in range(q):
-        norm = np.sum(w * p * p)
-        a[j] = np.sum(w * u * p * p) / norm
-        bb[j] = norm / norm_prev if j else 0.0
-        p_prev, p = p, (u - a[j]) * p - bb[j] * p_prev
-        norm_prev = norm
-    off = np.sqrt(bb[1:])
-    nodes, vecs = np.linalg.eigh(np.diag(a) + np.diag(off, 1) + np.diag(off, -1))
-    return lo + span * nodes, w.sum() * vecs[0] ** 2
-
-
-def _merge_case(k, tau, k0=None):
-    """The branches of one case with equal relaxation times summed (exact:
-    their forces obey one equation) and every cluster of four or more nearly
-    equal rates replaced by the Gauss rule with the fewest nodes whose bound
-    (:func:`_gauss_bound`) is <= _MERGE_TOL; branches below round-off of the
-    instantaneous stiffness ``k0`` dropped; ``None`` if nothing changes."""
-    dropped = False
-    if k0 is not None:
-        keep = k > _NEGLIGIBLE * k0
-        dropped = not keep.all()
-        k, tau = k[keep], tau[keep]
-    lam = 1.0 / tau
-    ul, inv = np.unique(lam, return_inverse=True)
-    uk = np.bincount(inv.reshape(-1), weights=k)
-    changed = dropped or ul.size < lam.size
-    out_l, out_k = [], []
-    start = 0
-    for j in range(1, ul.size + 1):
-        if j < ul.size and ul[j] - ul[j - 1] <= _CLUSTER_GAP * ul[j]:
-            continue
-        cl, ck = ul[start:j], uk[start:j]
-        if cl.size >= 4:
-            s = (cl[-1] - cl[0]) / cl[0]
-            q = next(q for q in range(1, cl.size + 1)
-                     if q == cl.size or _gauss_bound(s, q) <= _MERGE_TOL)
-            if q < cl.size:
-                cl, ck = _gauss_nodes(cl, ck, q)
-                changed = True
-        out_l.extend(cl)
-        out_k.extend(ck)
-        start = j
-    if not changed:
-        return None
-    return np.asarray(out_k, dtype=float), 1.0 / np.asarray(out_l, dtype=float)
-
-
-def merge_branches(k, tau, kinf=None):
-    """Merge equal and nearly equal relaxation times of ``N`` cases (k, tau
-    of shape (N, n)).
-
-    Equal times give a repeated root of the characteristic polynomial that
-    cancels against the numerator, and a cluster of nearly equal ones roots
-    whose residues are differences of huge numbers; both are removed here.
-    With ``kinf``, branches whose stiffness is below round-off (1e-16) of the
-    instantaneous stiffness are dropped (their roots, a relative 1e-22 from
-    -1/tau_i, came out on the wrong side of zero: an overflowing exponential).
-    Returns ``None`` when no case changes, otherwise a list of
-    ``(idx, k', tau')`` covering every case, each group of one branch count.
-    """
-    N, n = k.shape
-    k0 = None if kinf is None else kinf + k.sum(axis=1)
-    tiny = np.zeros(N, dtype=bool) if k0 is None else (k <= _NEGLIGIBLE * k0[:, None]).any(axis=1)
-    if n < 2 and not tiny.any():
-        return None
-    lam = np.sort(1.0 / tau, axis=1)
-    d = np.diff(lam, axis=1)
-    flag = (d == 0).any(axis=1) | tiny
-    if n >= 4:
-        near = d <= _CLUSTER_GAP * lam[:, 1:]
-        flag |= (near[:, :-2] & near[:, 1:-1] & near[:, 2:]).any(axis=1)
-    merged = {}
-    for i in np.nonzero(flag)[0]:
-        r = _merge_case(k[i], tau[i], None if k0 is None else k0[i])
-        if r is not None:
-            merged[int(i)] = r
-    if not merged:
-        return None
-    out = []
-    plain = np.setdiff1d(np.arange(N), np.fromiter(merged, dtype=np.intp))
-    if plain.size:
-        out.append((plain, k[plain], tau[plain]))
-    by_n = {}
-    for i, (kk, _) in merged.items():
-        by_n.setdefault(kk.size, []).append(i)
-    for ids in by_n.values():
-        ids = np.asarray(ids, dtype=np.intp)
-        out.append((ids, np.stack([merged[i][0] for i in ids]),
-                    np.stack([merged[i][1] for i in ids])))
-    return out
-
-
 class MergedImpactSolution:
     """The exact solution of cases some of which have equal or nearly equal
     relaxation times (see :func:`merge_branches`): each group of merged
@@ -810,8 +727,10 @@ class MergedImpactSolution:
         self.x = _pad_concat([p.x for _, p in self.parts], [i for i, _ in self.parts], self.N)
 
     def force(self):
-        r"""Contact force :math:`F = m(g - \ddot x)` [N] as an ExpSum."""
-        return self.x.derivative(2).scale(-self.m, self.m * self.g)
+        r"""Contact force [N] as an ExpSum: that of each group's solution
+        (:meth:`LinearImpactSolution.force`), in the layout of ``x``."""
+        return _pad_concat([p.force() for _, p in self.parts], [i for i, _ in self.parts],
+                           self.N)
 
     def energy_balance(self, tc):
         from ..energy import EnergyBalance, energy_balance
@@ -841,13 +760,20 @@ class _CompiledSolution(LinearImpactSolution):
             self._cls = self._make_classes()
         return self._cls
 
+    def force(self):
+        r"""Contact force :math:`F = m(g - \ddot x)` [N] as an ExpSum (the
+        exponents of the compiled ``x``, which those of the numpy path's
+        branch forces need not match to the last bit)."""
+        return self.x.derivative(2).scale(-self.m, self.m * self.g)
+
 
 def _solution(kinf, b, k, tau, m, v0, g):
     """The exact solution of cases without (nearly) equal relaxation times:
     ``x`` from the compiled kernel where numba is active (the cases it hands
-    back by the numpy path)."""
+    back by the numpy path; every case by the numpy path where
+    :func:`fast_relaxation`)."""
     N = k.shape[0]
-    if N and _accel.enabled(N):
+    if N and _accel.enabled(N) and not fast_relaxation(kinf, k, tau, m):
         x, back = compiled_x(kinf, b, k, tau, m, v0, g)
         if back.size:
             ok = np.setdiff1d(np.arange(N), back)
