@@ -54,6 +54,8 @@ import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
+from _bench_common import impact_events
+
 import viscoimpact as vi
 
 # ---------------------------------------------------------------------------
@@ -120,18 +122,7 @@ def six_output_floor(a):
 def _ivp_case(rhs, force, dforce, y0, t_end, m, v0, scale, method, rtol):
     """Integrate one impact with events; return the six characteristics."""
 
-    def ev_F(t, y):
-        return force(y)
-    ev_F.terminal = True
-    ev_F.direction = -1.0
-
-    def ev_v(t, y):
-        return y[1]
-    ev_v.direction = -1.0
-
-    def ev_dF(t, y):
-        return dforce(y)
-    ev_dF.direction = -1.0
+    ev_F, ev_v, ev_dF = impact_events(force, dforce)
 
     sol = solve_ivp(rhs, (0.0, t_end), y0, method=method, rtol=rtol,
                     atol=1e-9 * scale, events=(ev_F, ev_v, ev_dF))

@@ -39,12 +39,13 @@ import argparse
 import gc
 import json
 import os
-import subprocess
 import sys
 import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from _bench_common import git_commit, impact_events
 
 import viscoimpact as vi
 from viscoimpact import _accel
@@ -134,18 +135,7 @@ def ivp_one(p, i, method, rtol):
         acc = g - F / m
         return kinf * y[1] + b * acc + (k * y[1] - itau * y[2:]).sum()
 
-    def ev_F(t, y):
-        return force(y)
-    ev_F.terminal = True
-    ev_F.direction = -1.0
-
-    def ev_v(t, y):
-        return y[1]
-    ev_v.direction = -1.0
-
-    def ev_dF(t, y):
-        return dforce(y)
-    ev_dF.direction = -1.0
+    ev_F, ev_v, ev_dF = impact_events(force, dforce)
 
     y0 = np.concatenate(([0.0, v0], np.zeros(nb)))
     xs = max(v0 / w0, g / w0 ** 2)
@@ -199,8 +189,7 @@ def main(argv=None):
     if not _accel.enabled():
         sys.exit("bench_linear_kernel: numba is not installed (pip install -e .[fast]) or "
                  "VISCOIMPACT_NO_NUMBA is set")
-    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                         text=True, cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip()
+    rev = git_commit()
     import numba
     import scipy
     env = dict(python=sys.version.split()[0], numpy=np.__version__, scipy=scipy.__version__,

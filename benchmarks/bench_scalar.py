@@ -45,12 +45,13 @@ import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from _bench_common import git_commit
 
 import viscoimpact as vi
 
@@ -135,12 +136,7 @@ def rel_diff(lib, ref):
 
 def env_info():
     import scipy
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=os.path.dirname(os.path.abspath(__file__))
-                                ).stdout.strip()
-    except OSError:  # pragma: no cover
-        commit = "?"
+    commit = git_commit()
     from viscoimpact import _accel      # issue 17's accelerator
     accel = (f"numba {_accel.numba_version()}" if _accel.enabled() else
              "numpy path (numba not installed, or VISCOIMPACT_NO_NUMBA=1)")

@@ -65,6 +65,8 @@ import time
 
 import numpy as np
 
+from _bench_common import git_commit
+
 import viscoimpact as vi
 
 # the module (the package's attribute ``sweep`` is the function)
@@ -269,12 +271,7 @@ def env_info():
     import dask
     import distributed
     import scipy
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=os.path.dirname(os.path.abspath(__file__))
-                                ).stdout.strip()
-    except OSError:  # pragma: no cover
-        commit = "?"
+    commit = git_commit()
     return dict(date=_dt.datetime.now().isoformat(timespec="seconds"),
                 command=" ".join([os.path.basename(sys.executable)] + sys.argv),
                 python=platform.python_version(), numpy=np.__version__,

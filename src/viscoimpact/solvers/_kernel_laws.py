@@ -17,20 +17,14 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from .._accel import njit
+# the constants of the reference solvers.ode (one definition; numba freezes
+# them into the compiled code: after editing them there, touch this module)
+from .ode import (ATOL_SCALE, E_RESOLVE, HORIZON, HORIZON_FLUID, MAX_RHS_EVALS, RTOL,
+                  SERIES_EPS, SETTLE_TOL, STIFF_RATIO)
+from .ode import _TINY as TINY
 
 LAW_POINT, LAW_QLV_POWER, LAW_QLV_EXP = 0, 1, 2
 
-# the constants of solvers.ode (kept equal; tests/solvers/test_kernel_ode.py checks)
-RTOL = 1e-12
-ATOL_SCALE = 1e-15
-STIFF_RATIO = 1e3
-SERIES_EPS = 1e-7
-SETTLE_TOL = 1e-7
-HORIZON = 1e4
-HORIZON_FLUID = 1e2
-MAX_RHS_EVALS = 100_000
-E_RESOLVE = 1e-9
-TINY = 1e-300
 EPS = float(np.finfo(float).eps)
 
 # status codes (0 = done)
@@ -272,6 +266,42 @@ def _series(law, P, nb, m, v0, g, tK, tC, t, out):
 # root finding and minimisation (scipy's brentq and bounded Brent)
 # ---------------------------------------------------------------------------
 @njit(error_model="numpy")
+def _brent_next(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol):
+    """One iteration of scipy's brentq (its C code, ``brentq.c``) after ``fcur
+    = f(xcur)``: returns ``(done, xpre, xcur, xblk, fpre, fblk, spre, scur)``;
+    done: ``xcur`` is the root, else evaluate ``f`` at the new ``xcur``."""
+    if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
+        xblk, fblk = xpre, fpre
+        spre = scur = xcur - xpre
+    if abs(fblk) < abs(fcur):
+        xpre, xcur, xblk = xcur, xblk, xcur
+        fpre, fcur, fblk = fcur, fblk, fcur
+    delta = (xtol + rtol * abs(xcur)) / 2
+    sbis = (xblk - xcur) / 2
+    if fcur == 0.0 or abs(sbis) < delta:
+        return True, xpre, xcur, xblk, fpre, fblk, spre, scur
+    if abs(spre) > delta and abs(fcur) < abs(fpre):
+        if xpre == xblk:
+            stry = -fcur * (xcur - xpre) / (fcur - fpre)
+        else:
+            dpre = (fpre - fcur) / (xpre - xcur)
+            dblk = (fblk - fcur) / (xblk - xcur)
+            stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+        if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+            spre, scur = scur, stry
+        else:
+            spre, scur = sbis, sbis
+    else:
+        spre, scur = sbis, sbis
+    xpre, fpre = xcur, fcur
+    if abs(scur) > delta:
+        xcur += scur
+    else:
+        xcur += delta if sbis > 0 else -delta
+    return False, xpre, xcur, xblk, fpre, fblk, spre, scur
+
+
+@njit(error_model="numpy")
 def _exp_scale_fun(y, r):
     return math.expm1(y) - y - r
 
@@ -290,34 +320,10 @@ def _brent_exp(r, xa, xb, xtol, rtol):
     if (fpre < 0.0) == (fcur < 0.0):
         return math.nan
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fblk, spre, scur = _brent_next(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
+        if done:
             return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre, scur = scur, stry
-            else:
-                spre, scur = sbis, sbis
-        else:
-            spre, scur = sbis, sbis
-        xpre, fpre = xcur, fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         fcur = _exp_scale_fun(xcur, r)
     return xcur
 

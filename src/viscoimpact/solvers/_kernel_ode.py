@@ -46,7 +46,7 @@ from ._kernel_laws import (A_, B_, D_, E3_, E5_, EPS, NS, NSCAL, OK, FALLBACK_HO
                            FALLBACK_WORK, ATOL_SCALE, RTOL, MAX_RHS_EVALS, E_RESOLVE,
                            LAW_POINT, LAW_QLV_POWER, LAW_QLV_EXP)
 
-_KERNELS = ("_ev", "_force", "_rhs", "_series", "_setup", "_stiff")
+_KERNELS = ("_ev", "_force", "_rhs", "_series", "_setup", "_stiff", "_brent_next")
 
 
 def _bind():
@@ -61,6 +61,20 @@ def _bind():
 
 
 _bind()
+
+
+@njit(error_model="numpy")
+def _stages(lo, hi, law, P, nb, m, g, unit, y, h, K, yt, tmp, nst):
+    """The Runge--Kutta stages ``lo .. hi - 1`` (rows of ``K``) from ``y``, step ``h``."""
+    for st in range(lo, hi):
+        for j in range(nst):
+            acc = 0.0
+            for q in range(st):
+                acc += K[q, j] * A_[st, q]
+            yt[j] = y[j] + acc * h
+        _rhs(law, P, nb, m, g, unit, yt, tmp)
+        for j in range(nst):
+            K[st, j] = tmp[j]
 
 
 @njit(error_model="numpy")
@@ -99,34 +113,10 @@ def _event_root(kind, law, P, nb, m, g, S, Fd, y_old, s_old, h, xa, xb, nst, tmp
     if (fpre < 0.0) == (fcur < 0.0) or math.isnan(fpre) or math.isnan(fcur):
         return math.nan
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fblk, spre, scur = _brent_next(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
+        if done:
             return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre, scur = scur, stry
-            else:
-                spre, scur = sbis, sbis
-        else:
-            spre, scur = sbis, sbis
-        xpre, fpre = xcur, fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         fcur = _ev_at(kind, law, P, nb, m, g, S, Fd, y_old, s_old, h, xcur, nst, tmp)
     return xcur
 
@@ -222,15 +212,7 @@ def _phase(law, P, nb, m, g, S, nst, kinds, nev, nterm_sep, last_term, switch_fi
             h_abs = abs(h)
             for j in range(nst):
                 K[0, j] = f[j]
-            for st in range(1, NS):
-                for j in range(nst):
-                    acc = 0.0
-                    for q in range(st):
-                        acc += K[q, j] * A_[st, q]
-                    yt[j] = y[j] + acc * h
-                _rhs(law, P, nb, m, g, unit, yt, tmp)
-                for j in range(nst):
-                    K[st, j] = tmp[j]
+            _stages(1, NS, law, P, nb, m, g, unit, y, h, K, yt, tmp, nst)
             for j in range(nst):
                 acc = 0.0
                 for q in range(NS):
@@ -273,15 +255,7 @@ def _phase(law, P, nb, m, g, S, nst, kinds, nev, nterm_sep, last_term, switch_fi
                 rejected = True
         finished = s_new - s_bound >= 0
         # dense output (three more stages)
-        for st in range(NS + 1, 16):
-            for j in range(nst):
-                acc = 0.0
-                for q in range(st):
-                    acc += K[q, j] * A_[st, q]
-                yt[j] = y[j] + acc * h
-            _rhs(law, P, nb, m, g, unit, yt, tmp)
-            for j in range(nst):
-                K[st, j] = tmp[j]
+        _stages(NS + 1, 16, law, P, nb, m, g, unit, y, h, K, yt, tmp, nst)
         calls += 3
         if calls > MAX_RHS_EVALS:
             return FALLBACK_WORK, -1, s, k_q

@@ -233,6 +233,38 @@ def maxwell_scalar(k, b, m, v0):
 # ---------------------------------------------------------------------------
 # compiled (numba, the optional extra ``fast``): one loop over the cases
 # ---------------------------------------------------------------------------
+@njit(error_model="numpy", inline="always")
+def _ratio(eta):
+    """w = 1 - eta^2 (factored), s = sqrt|w|, theta = atan2(s, eta) and the
+    damped arctan ratio A (theta/s; log1p form where over-damped; 1 at eta = 1)."""
+    w = (1.0 - eta) * (1.0 + eta)
+    s = math.sqrt(abs(w))
+    th = math.atan2(s, eta)
+    if s == 0.0:
+        A = 1.0
+    elif w >= 0.0:
+        A = th / s
+    else:
+        A = math.log1p((eta - 1.0) + s) / s
+    return w, s, th, A
+
+
+@njit(error_model="numpy", inline="always")
+def _store(i, c, r, d, t_m, F, u, tc, e, xm, tm, FM, tM, rb, wr):
+    """Case ``i``'s six values (and rebound flag if ``wr``) into the outputs;
+    True if they pass the check of ``impact``."""
+    tc[i] = c
+    e[i] = r
+    xm[i] = d
+    tm[i] = t_m
+    FM[i] = F
+    tM[i] = u
+    if wr:
+        rb[i] = c < math.inf
+    return (abs(r) <= _FMAX and abs(d) <= _FMAX and abs(F) <= _FMAX
+            and c == c and t_m == t_m and u == u)
+
+
 @njit(error_model="numpy")
 def _kv_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
     """:func:`kelvin_voigt_scalar` case by case (the same operations; IEEE
@@ -248,15 +280,7 @@ def _kv_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
         sq = math.sqrt(kk * mm)
         w0 = math.sqrt(kk / mm)
         eta = b[i] / sq * 0.5
-        w = (1.0 - eta) * (1.0 + eta)
-        s = math.sqrt(abs(w))
-        th = math.atan2(s, eta)
-        if s == 0.0:
-            A = 1.0
-        elif w >= 0.0:
-            A = th / s
-        else:
-            A = math.log1p((eta - 1.0) + s) / s
+        w, s, th, A = _ratio(eta)
         t_m = A / w0
         x = math.exp(-(eta * A))
         t = th * 3.0 - PI
@@ -273,16 +297,7 @@ def _kv_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
         d = x * vv / w0
         F = f * sq * vv
         u = t / w0
-        tc[i] = c
-        e[i] = r
-        xm[i] = d
-        tm[i] = t_m
-        FM[i] = F
-        tM[i] = u
-        if wr:
-            rb[i] = c < math.inf
-        if not (abs(r) <= _FMAX and abs(d) <= _FMAX and abs(F) <= _FMAX
-                and c == c and t_m == t_m and u == u):
+        if not _store(i, c, r, d, t_m, F, u, tc, e, xm, tm, FM, tM, rb, wr):
             ok = False
     return ok
 
@@ -298,15 +313,7 @@ def _mx_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
         sq = math.sqrt(kk * mm)
         w0 = math.sqrt(kk / mm)
         z = sq / b[i] * 0.5
-        w = (1.0 - z) * (1.0 + z)
-        s = math.sqrt(abs(w))
-        th = math.atan2(s, z)
-        if s == 0.0:
-            A = 1.0
-        elif w >= 0.0:
-            A = th / s
-        else:
-            A = math.log1p((z - 1.0) + s) / s
+        w, s, th, A = _ratio(z)
         sp = math.sqrt(w) if w > 0.0 else 0.0
         if sp != 0.0:
             t = PI / sp
@@ -323,16 +330,7 @@ def _mx_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
         d = (z * 2.0 + y) * vv / w0
         F = math.exp(-(z * A)) * sq * vv
         u = A / w0
-        tc[i] = c
-        e[i] = r
-        xm[i] = d
-        tm[i] = t_m
-        FM[i] = F
-        tM[i] = u
-        if wr:
-            rb[i] = c < math.inf
-        if not (abs(r) <= _FMAX and abs(d) <= _FMAX and abs(F) <= _FMAX
-                and c == c and t_m == t_m and u == u):
+        if not _store(i, c, r, d, t_m, F, u, tc, e, xm, tm, FM, tM, rb, wr):
             ok = False
     return ok
 
