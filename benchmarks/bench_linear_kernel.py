@@ -17,8 +17,7 @@ gravity -- and in ``--rounds`` interleaved rounds it measures, in cases/s:
   the reference), timed on the first ``--n-numpy`` cases and counted per case
   (its cost is linear in N: it is vectorised in blocks of 32768);
 * ``direct``: the fused kernel ``characteristics_kernel`` called on flat
-  arrays (no validation, no units), where the kernel covers the model
-  (characteristic polynomial of degree <= 3);
+  arrays (no validation, no units; since fd6de15 any Prony series);
 * ``ivp``: a per-case ``scipy.integrate.solve_ivp`` loop (RK45 and DOP853,
   ``rtol=1e-6``, ``atol=1e-9`` x state scale, events F = 0 terminal, v = 0,
   F' = 0), all six characteristics from the event states, the way a user
@@ -233,7 +232,7 @@ def main(argv=None):
         out["works"][w] = dict(label=label, kernel_vs_numpy=dev, ivp_vs_library=ivp_dev.tolist(),
                                rounds=[])
     sys.stdout.flush()
-    covered = {"sls", "kv+g", "sls+g"}       # degree <= 3: the fused kernel applies
+    covered = {"sls", "prony3", "kv+g", "sls+g"}      # the fused kernel: any Prony series
     for r in range(rounds):
         for w, label in WORKS:
             p = data[w]
