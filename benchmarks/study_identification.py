@@ -5,14 +5,25 @@ Synthetic traces of known truth (``viscoimpact.identify.recovery``: standard
 solid, Hunt-Crossley, QLV, power-law damped; 100 g from 50 mm with gravity,
 50 kHz; white noise or sensor ringing + AR(1) noise at the level of real
 records), analysed like measured traces; per replicate ``select`` over the
-candidate families and the intervals of the true family's fit by each method.
+candidate families and the intervals of the true family's fit by each method
+(default covariance, and the sieve bootstrap every 4th replicate; the profile only
+with ``--methods ... profile``: it made 83 % of the time of the second run), each with
+every covariance estimator of ``--estimators`` (``ar``: AR sandwich, ``hac``:
+Newey-West) on the same fit, so that the comparison is paired; the summary adds
+``max`` (the wider of the two: the library's default estimator) and the model named
+by each criterion (AICc on N_eff, raw N, AICc/BIC from the AR likelihood) on the same
+fits.  Each line also keeps the Jacobian, residuals and solution of the true family's
+fit (``linear``), to evaluate other covariance estimators offline.
 Replicates go round-robin over the (family, noise) cells, one JSON line each
 (appended to ``--out``), so that a partial run covers every cell; the summary
 (``--summarize``) reads the file.
 
-    nice python benchmarks/study_identification.py --replicates 200 \\
+    nice -n 19 python benchmarks/study_identification.py --replicates 200 \\
         --family standard-solid hunt-crossley qlv power-law-damped \\
         --noise white ringing --out benchmarks/results/study_identification.jsonl
+    nice -n 19 python benchmarks/study_identification.py --replicates 50 \\
+        --cells hunt-crossley:ringing qlv:ringing --n-boot 50 --boot-every 5 \\
+        --out benchmarks/results/study_identification_v3.jsonl
     python benchmarks/study_identification.py --summarize \\
         --out benchmarks/results/study_identification.jsonl
 
