@@ -89,13 +89,18 @@ SCENARIOS = {
 #: m g times it, the work of gravity) was then stated 21 % too large: the
 #: Monte Carlo noise took the baseline's lag-1 correlation estimate, clipped
 #: at 0 but not tested, for white noise (1.19 since a correlation within two
-#: standard errors of 0 is taken as 0).  What is left: the energy residual of
-#: the Maxwell impact (a check of the integration, ~1e-5 of E0) is stated 21 %
-#: too small -- the quadrature error of the partial edge intervals varies with
-#: where the samples fall, which no term of the budget describes.
-MISCALIBRATED = {
-    ("maxwell-force", "energy_residual"): "stated/observed = 0.788 (sampling error 14.9 %)",
-}
+#: standard errors of 0 is taken as 0).  The energy residual of the Maxwell
+#: impact (a check of the integration, ~1e-5 of E0) was stated 21 % too small
+#: (0.788): it depends on where the samples fall -- the work over a partial
+#: edge interval, a cubic integrated by a trapezoid, is off by ~S^2 h^4/(8 m),
+#: and a sample within 0.1 dt of an edge is dropped (a jump) -- which no term
+#: described (the noise part caught some of the jump, 2x the scatter at a
+#: fixed phase).  Measured with the scenario split by source: noise alone
+#: 6.4e-6, the impact's place in its sampling interval alone 1.5e-5, v0 alone
+#: 4e-9; the sampling-phase term of the integration (propagation._phase_runs)
+#: now gives 1.65e-5, the noise part 6.4e-6 at the nominal edges: 1.06 (the
+#: standard solid 0.98, Kelvin--Voigt 1.05).
+MISCALIBRATED = {}
 
 #: (scenario, quantity) -> gross errors today (of N_REP): none since the
 #: hinge fit of the edges (before it: the start edge of the force step taken as

@@ -59,21 +59,40 @@ kept apart in ``uncertainty_budget``:
   and lag-1 autocorrelation (an AR(1) process, so that a filtered record's
   correlated noise integrates as it should) plus a common offset of the
   baseline mean's error; the edges are located again
-  (:func:`~viscoimpact.lab.contact.edges`) and every quantity recomputed; the
-  sample standard deviation is the noise part (relative precision
-  :math:`1/\sqrt{2K}`, 9 % with the default :math:`K = 64`);
+  (:func:`~viscoimpact.lab.contact.edges`) and every quantity recomputed, on
+  the samples of the nominal grid while they stay inside (which sample next
+  to an edge is used is the sampling phase's, below); the sample standard
+  deviation is the noise part (relative precision :math:`1/\sqrt{2K}`, 9 %
+  with the default :math:`K = 64`).  The energy residual, a check of the
+  integration, is recomputed at the nominal edges: an edge moved against the
+  samples changes it only as a change of the sampling phase does;
 * ``start_edge``, ``end_edge``: the part of each edge's uncertainty that is not
   noise -- where in its sampling interval a force step (or a smooth edge)
   lies, :math:`\Delta t/\sqrt{12}`, a tenth of that for a ramp -- times the
   derivative of :math:`q` with respect to the edge time (central
-  differences; a force step moves along its extrapolation line);
+  differences; a force step moves along its extrapolation line); 0 for the
+  energy residual, which a shift of the edge and the samples together leaves
+  unchanged;
 * ``v0``: the impact velocity's uncertainty ``v0_sd`` times
   :math:`\partial q/\partial v_0` (central difference over :math:`\pm`
   ``v0_sd``; the derivatives are kept in ``v0_sensitivity`` even when
   ``v0_sd`` is 0, e.g. :math:`\partial e_*/\partial v_0 = -(1 + e_*)/v_0`);
-* ``integration``: for the works :math:`\int F v\,dt`, their difference from
-  the impactor's energy balance at the same instant (two routes of
-  integration of the same quantity).
+* ``integration``: the sampling phase -- where the samples fall inside the
+  contact (the impact's place inside its sampling interval, uniform over
+  impacts) moves the partial edge intervals, integrated as straight lines
+  (the work over one, a cubic, is off by about :math:`S^2 h^4/(8m)` at a
+  force rate :math:`S`, :math:`h` anywhere in :math:`(0.1, 1.1]\,\Delta t`), and
+  the samples' places on the curve: the standard deviation of :math:`q` over
+  the contact sampled again at 16 phases (the samples inside smoothed by a
+  cubic Savitzky--Golay filter of 7, a cubic spline, the edge lines; a ramp
+  edge stays, a step edge moves with the samples, so that with a step edge,
+  whose place in its interval the edge term holds, only the energy residual
+  takes it; :func:`~viscoimpact.lab.propagation._phase_runs`); and for the
+  works :math:`\int F v\,dt` their difference from the impactor's energy
+  balance at the same instant (two routes of integration of the same
+  quantity), in quadrature.  The energy residual of a Maxwell impact at 29
+  samples per contact: 1.65e-5 of :math:`E_0` from the phase, 6.4e-6 from the
+  noise.
 
 The HIC's noise part is linearised (:math:`\sigma_H = 2.5 H\sigma_I/I` with
 :math:`I` the integral over its window) instead of recomputed.  Bias is not

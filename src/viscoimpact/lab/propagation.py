@@ -7,7 +7,8 @@ r"""The contact grid, its evaluation and the uncertainty propagation of
   grid and every scalar of :func:`~viscoimpact.lab.metrics.contact_metrics`;
 * :func:`propagate`: the standard uncertainty of every scalar from the noise
   (Monte Carlo, edges located again), the edges' sampling resolution, the
-  impact velocity and the integration of the works.
+  impact velocity and the integration (the sampling phase of the contact,
+  :func:`_phase_runs`, and the two routes of the works).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from scipy.signal import lfilter
+from scipy.interpolate import CubicSpline
+from scipy.signal import lfilter, savgol_filter
 
 from ..constants import STANDARD_GRAVITY
 from .contact import edges
@@ -95,6 +97,85 @@ def contact_grid(tr, F, start, end, inside=None):
     return tg, Fg, inside
 
 
+def _mc_inside(tr, fixed, st, en, dt):
+    """The samples inside a Monte Carlo realisation's edges ``st``, ``en``: those
+    of the nominal grid (``fixed``) while they stay inside, others by the rule
+    of :func:`contact_grid` (not within 0.1 dt of an edge).
+
+    Whether the sample next to an edge is used depends on where the samples
+    fall, and so does the quadrature of the partial edge interval: that is the
+    sampling-phase term (:func:`_phase_runs`).  A realisation whose edge moved
+    across the 0.1 dt line would otherwise swap that sample in or out and add
+    the jump of the quadrature to the noise part as well (the energy residual
+    of a Maxwell impact: its noise part 2.0 times its scatter at a fixed
+    phase)."""
+    keep = np.zeros(tr.size, bool)
+    keep[fixed] = True
+    ok = np.where(keep, (tr > st.t) & (tr < en.t),
+                  (tr > st.t + 0.1 * dt) & (tr < en.t - 0.1 * dt))
+    return np.nonzero(ok)[0]
+
+
+#: Sampling phases of the phase term (uniform over one sampling interval).
+PHASES = 16
+
+
+def _phase_runs(tr, F_all, start, end, fixed, dt, on_grid):
+    r"""The scalars of the contact sampled at ``PHASES`` other phases (a list
+    of dicts; None for fewer than 7 samples inside).
+
+    Where the samples fall inside the contact (the impact's position inside
+    its sampling interval) is uniform over impacts.  It moves the lengths of
+    the partial edge intervals, integrated as straight lines -- the work
+    :math:`\int F v\,dt` over such an interval, a cubic, is not exact for the
+    linear edge model: its error is about :math:`S^2 h^4/(8m)` at a force rate
+    :math:`S`, with :math:`h` anywhere in :math:`(0.1, 1.1]\,\Delta t` -- and the
+    places of the samples on the curve.  The force is modelled by the samples
+    inside (``fixed``), smoothed by a cubic Savitzky--Golay filter of 7 (the
+    noise is the Monte Carlo's), a cubic spline through them and the straight
+    edge lines, and sampled again with the samples shifted by :math:`(k +
+    1/2)\Delta t/K`, ``K = PHASES``, and the grid rule of :func:`contact_grid`
+    (``on_grid(tg, Fg, n_interior)`` evaluates a grid).  A ramp or smooth edge
+    is the zero of the force, so it stays; a step edge is placed in the middle
+    of its sampling interval whatever the phase, so it moves with the samples
+    (along its line)."""
+    if fixed.size < 7:
+        return None
+    # the samples on a uniform grid of their mean interval (the record's own
+    # times may carry the rounding of a large clock origin: 2.4 % of dt for a
+    # LabVIEW time stamp at 50 kHz, which a derivative's maximum would see)
+    t0, nint = tr[fixed[0]], int(fixed[-1] - fixed[0])
+    dt = (tr[fixed[-1]] - t0) / nint
+    ti, Fi = t0 + dt * (fixed - fixed[0]), F_all[fixed]
+    Fs = savgol_filter(Fi, 7, 3, mode="interp")
+    spline = CubicSpline(ti, Fs)
+
+    def force(tq):
+        out = spline(np.clip(tq, ti[0], ti[-1]))
+        a = tq < ti[0]
+        out[a] = start.F + (Fs[0] - start.F) * (tq[a] - start.t) / (ti[0] - start.t)
+        b = tq > ti[-1]
+        out[b] = end.F + (Fs[-1] - end.F) * (end.t - tq[b]) / (end.t - ti[-1])
+        return out
+
+    base = t0 + dt * np.arange(-2, nint + 3)
+    runs = []
+    for k in range(PHASES):
+        delta = (k + 0.5) / PHASES * dt
+        tq = base + delta
+        # a step edge keeps its place in the middle of its interval
+        eps = delta if delta <= 0.5 * dt else delta - dt
+        st, en = [e._replace(t=e.t + eps, F=e.F + e.slope * eps) if e.kind == "step" else e
+                  for e in (start, end)]
+        tin = tq[(tq > st.t + 0.1 * dt) & (tq < en.t - 0.1 * dt)]
+        if tin.size < 5:
+            return None
+        tg = np.concatenate([[st.t], tin, [en.t]]) - st.t
+        Fg = np.concatenate([[st.F], force(tin), [en.F]])
+        runs.append(on_grid(tg, Fg, int(tin.size)))
+    return runs
+
+
 def _resolution(edge, dt):
     """The part of an edge's standard uncertainty that is not noise: where
     inside its sampling interval a step or a smooth edge lies (dt/sqrt(12)),
@@ -131,6 +212,11 @@ def propagate(tr, F_all, start, end, d, threshold, nominal, m, v0, g, v0_sd, cfg
         with np.errstate(all="ignore"):
             return _scalars(evaluate(tg, Fg, m, v0_, g, c)[0])
 
+    def on_grid(tg, Fg, n_int):
+        c = dict(cfg, n_interior=n_int)
+        with np.errstate(all="ignore"):
+            return _scalars(evaluate(tg, Fg, m, v0, g, c)[0])
+
     def diff(lo, hi, h):
         return {k: (hi[k] - lo[k]) / (2.0 * h) for k in keys}
 
@@ -152,13 +238,22 @@ def propagate(tr, F_all, start, end, d, threshold, nominal, m, v0, g, v0_sd, cfg
         runs = {k: np.full(mc_samples, math.nan) for k in keys}
         for i in range(mc_samples):
             Fp = F_all[w0:w1] + e[i]
+            Fr = np.concatenate([F_all[:w0], Fp, F_all[w1:]])
             try:
                 st, en = edges(sub, Fp, dd, threshold)
             except (ValueError, FloatingPointError, np.linalg.LinAlgError):
                 continue
-            r = at(st, en, F=np.concatenate([F_all[:w0], Fp, F_all[w1:]]), inside=None)
+            r = at(st, en, F=Fr, inside=_mc_inside(tr, fixed, st, en, dt))
             for k in keys:
                 runs[k][i] = r[k]
+            if "energy_residual" in keys:
+                # the energy residual checks the integration: an edge moved
+                # against the samples changes it only through the quadrature
+                # of the partial interval, as a change of the sampling phase
+                # does (which the phase term holds, and over impacts the noise's
+                # move of the edges is one); its noise part is the samples' at
+                # the nominal edges
+                runs["energy_residual"][i] = at(start, end, F=Fr)["energy_residual"]
         for k in keys:
             x = runs[k][np.isfinite(runs[k])]
             noise[k] = float(np.std(x, ddof=1)) if x.size >= 0.8 * mc_samples else math.nan
@@ -175,13 +270,13 @@ def propagate(tr, F_all, start, end, d, threshold, nominal, m, v0, g, v0_sd, cfg
         else:
             dq = diff(at(start, lo), at(start, hi), h)
         budget[name] = {k: abs(v) * sd for k, v in dq.items()}
-        if edge.kind == "step":
+        if "energy_residual" in budget[name]:
             # the energy residual checks the integration of the history: a real
-            # shift of a force step moves the samples with it and leaves the
-            # residual unchanged; a shift of the step alone, samples held,
-            # changes only the quadrature of the partial interval (3.7 times the
-            # scatter observed over the impact's phase in
-            # tests/lab/test_uncertainty_calibration.py)
+            # shift of an edge moves the samples with it and leaves the residual
+            # unchanged; a shift of the edge alone, samples held, changes only
+            # the quadrature of the partial interval, which is the phase term's
+            # (for a force step, 3.7 times the scatter observed over the
+            # impact's phase in tests/lab/test_uncertainty_calibration.py)
             budget[name]["energy_residual"] = 0.0
     # the impact velocity
     hv = v0_sd if v0_sd > 0 else 1e-4 * v0
@@ -201,8 +296,25 @@ def propagate(tr, F_all, start, end, d, threshold, nominal, m, v0, g, v0_sd, cfg
     for part in ("start_edge", "end_edge", "v0"):
         budget[part]["hic"] = 0.0
     sens["hic"] = 0.0
-    # the integration error of the works (their two routes of integration)
-    budget["integration"] = {k: nominal["_integration"].get(k, 0.0) for k in keys}
+    # the integration: where the samples fall (the spread over the sampling
+    # phase, _phase_runs) and for the works their difference from the energy
+    # balance (two routes of integration)
+    phase = {k: 0.0 for k in keys}
+    runs = _phase_runs(tr, F_all, start, end, fixed, dt, on_grid)
+    if runs is not None:
+        # a force step is placed in the middle of its sampling interval: where
+        # the samples fall is then where the edge lies against the force, which
+        # its resolution term holds for every quantity but the energy residual
+        step = "step" in (start.kind, end.kind)
+        for k in keys:
+            if step and k != "energy_residual":
+                continue
+            x = np.array([r[k] for r in runs])
+            x = x[np.isfinite(x)]
+            phase[k] = float(np.std(x)) if x.size >= 0.8 * PHASES else math.nan
+    phase["hic"] = 0.0
+    budget["integration"] = {k: math.hypot(nominal["_integration"].get(k, 0.0), phase[k])
+                             for k in keys}
     unc = {}
     for k in keys:
         if not math.isfinite(nominal[k]):
