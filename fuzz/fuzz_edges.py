@@ -372,6 +372,7 @@ def _child(argv, folder, kind):
             os.close(f)
         sys.stdout = open(1, "w", closefd=False)
         sys.stderr = open(2, "w", closefd=False)
+        _mark_entered()
         if kind == "sweep":
             code = _sweep_child()
         else:
@@ -397,6 +398,34 @@ def _child(argv, folder, kind):
 #: the sweep of the children: (k0 values, tau values, chunk size); 8 chunks, as
 #: many as the 60 x 60 / 400 of before (9), at a ninth of the impacts (~30 ms)
 SWEEP = (20, 20, 50)
+
+
+#: created by the child once the command's outermost ``interrupts()`` block has
+#: installed its handlers (a signal before it has Python's default effect)
+ENTERED = ".entered"
+
+
+def _mark_entered():
+    """In the child: ``interrupts().__enter__`` also creates ENTERED (in a critical
+    section; a signal there is raised as at the first statement of the block),
+    so that the parent knows whether a kill by a signal's default action came
+    before the command had its handlers -- allowed -- or after, a defect.  (It
+    went by the delay, 10 ms, before: a child not yet scheduled 22 ms after the
+    fork at a load of 16 was reported, seed 151001 input 167.)"""
+    from viscoimpact import _files
+    real = _files.interrupts.__enter__
+
+    def enter(self):
+        res = real(self)
+        try:
+            with _files.critical():
+                if not os.path.exists(ENTERED):
+                    os.close(os.open(ENTERED, os.O_WRONLY | os.O_CREAT, 0o600))
+        except KeyboardInterrupt:
+            self.__exit__(*sys.exc_info())
+            raise
+        return res
+    _files.interrupts.__enter__ = enter
 
 
 def _sweep_child():
@@ -534,8 +563,9 @@ def check_interrupted(kind, code, sigs, out, err, folder, outs, refs, early):
         started = out or err.strip() or any(os.path.exists(os.path.join(folder, o))
                                             for o in outs)
         if not started:
-            if not early:
-                return f"killed by signal {killer} although the command was running"
+            if os.path.exists(os.path.join(folder, ENTERED)):
+                return (f"killed by signal {killer} (or KeyboardInterrupt) although the "
+                        f"command had its handlers (exit {code!r})")
         elif not (said and len(sigs) > 1):
             finished = out.endswith("\n") and all(
                 os.path.exists(os.path.join(folder, o)) and not _complete(
