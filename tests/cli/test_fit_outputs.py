@@ -105,3 +105,12 @@ def test_output_folders_are_checked_before_any_fit(tmp_path, capsys):
     rc, out, err = run(capsys, ["fit", f, "--m", M, "--h0", H0, "--report",
                                 tmp_path / "no" / "such" / "dir"])
     assert rc == 2 and "--report" in err and "does not exist" in err
+
+
+def test_report_states_the_propagated_v0_uncertainty():
+    from viscoimpact.report.fit_report import _v0_html
+    src = [{"file": "a.lvm", "v0": 1.0, "v0_sd": 0.01, "route": "free_fall"}]
+    html = _v0_html({"v0": src, "v0_propagated": {"sd": {"trace 0": 0.01},
+                                                  "share": {"k0": 0.8, "rho": 0.05}}})
+    assert "propagated into the intervals" in html and "k0 80 %" in html and "rho 5 %" in html
+    assert "propagated" not in _v0_html({"v0": src, "v0_propagated": None})

@@ -112,8 +112,16 @@ def _v0_html(results):
     rows = "".join(f"<tr><td>{_e(s['file'])}</td><td class='num'>{_n(s['v0'], 6)}</td>"
                    f"<td class='num'>{_n(s.get('v0_sd', 0.0), 2)}</td><td>{_e(s['route'])}"
                    f"</td></tr>" for s in results["v0"])
+    note = ""
+    vp = results.get("v0_propagated")
+    if vp:
+        note = ("<p>The standard uncertainty of v0 is propagated into the intervals (v0 is "
+                "fixed in the fit); its share of each parameter's variance: "
+                + ", ".join(f"{_e(k)} {100 * f:.3g} %" for k, f in vp.get("share", {}).items()
+                            if isinstance(f, (int, float)))
+                + ".</p>")
     return ("<table><tr><th>file</th><th>v0 [m/s]</th><th>sd [m/s]</th><th>from</th></tr>"
-            + rows + "</table>")
+            + rows + "</table>" + note)
 
 
 def _residuals_html(res):
