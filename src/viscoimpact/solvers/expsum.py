@@ -167,8 +167,14 @@ class ExpSum:
         r"""``exp(gamma t) * y(t)`` for a purely transient ``y`` (c0 = c1 = 0):
         the same zeros, without the underflow of a slowly decaying envelope."""
         g = np.asarray(gamma, dtype=float) * np.ones(self.n)
-        return ExpSum(self.c0, self.c1, self.mu + g[:, None], self.a,
-                      self.beta - g[:, None], self.w2, self.P, self.Q)
+        # only the terms that are there: a term of zero weight (the padding of a
+        # case with fewer exponents than others in the batch) keeps its exponent,
+        # or exp(gamma t) would overflow it to inf * 0 = nan (two fluid Prony
+        # layers without rebound, solved together, raised what each alone did not)
+        mu = np.where(self.a != 0, self.mu + g[:, None], self.mu)
+        osc = (self.P != 0) | (self.Q != 0)
+        beta = np.where(osc, self.beta - g[:, None], self.beta)
+        return ExpSum(self.c0, self.c1, mu, self.a, beta, self.w2, self.P, self.Q)
 
     def take(self, idx):
         """Sub-selection of cases."""
