@@ -397,6 +397,61 @@ def gen_impact(r):
     return Input(f"impact.{kind}", params, fuzzed, call, check)
 
 
+def gen_far_rates(r):
+    """A linear layer whose rates are far apart (fuzz_library seed 145: rates
+    1e85-1e91 apart hung, overflowed F'' and gave a wrong force): relaxation
+    times tau_i 1e-45 .. 1 times 1/sqrt(k0/m), masses up to 1e190 kg, v0
+    down to 5e-324 m/s (from rest), gravity up to 1e20 m/s^2; values near the
+    bounds of the domain give a ValueError naming a rate.  Not (yet) branches
+    relaxing far *slower* than the contact oscillates: under gravity, from
+    rest, a force touching zero once per period for 1e8+ periods, whose
+    maximum penetration comes after them, still exhausts the grid of the
+    event search (a RuntimeError after > 60 CPU-s; open).  Besides the
+    contract: where every branch relaxes > 1e20 times faster than sqrt(k0/m)
+    and sqrt(kinf/m), without gravity, the branches are the dashpot
+    b + sum k_i tau_i (to round-off): the impact must be that of the
+    Kelvin-Voigt layer (kinf, b + sum k_i tau_i) (its closed forms) to 1e-8."""
+    n = r.choice([1, 2, 2, 3])
+    k0 = 10.0 ** r.uniform(2, 7)
+    m = 10.0 ** r.uniform(-2, 190)
+    w0 = math.sqrt(k0 / m)
+    rho = r.uniform(0.05, 0.95)
+    kinf = rho * k0
+    ks = [(1 - rho) * k0 / n] * n
+    base = 10.0 ** r.uniform(-45, 0) / w0
+    taus = [base * (r.choice([1.1, 10.0 ** r.uniform(-3, 3)]) if i else 1.0) for i in range(n)]
+    b = r.choice([0.0, 0.0, 10.0 ** r.uniform(-3, 1) * math.sqrt(k0 * m)])
+    v0 = r.choice([10.0 ** r.uniform(-3, 1), 5e-324])
+    g = r.choice([0.0, 0.0, G, 10.0 ** r.uniform(-2, 20)])
+    use_h0 = g > 0 and v0 != 5e-324 and r.random() < 0.3
+    sep = r.choice(["force", "force", "overlap"])
+    params = dict(kinf=kinf, k=ks, tau=taus, b=b, m=m, separation=sep, g=g)
+    params["h0" if use_h0 else "v0"] = v0 * v0 / (2 * g) if use_h0 else v0
+    sls = n == 1 and b == 0 and r.random() < 0.5
+    if sls:
+        params["model"] = "StandardSolid(k0, kinf, tau[0])"
+
+    def call():
+        mod = vi.StandardSolid(k0, kinf, taus[0]) if sls else vi.Prony(kinf, ks, taus, b=b)
+        kw = {q: params[q] for q in ("v0", "h0", "g") if q in params}
+        return vi.impact(mod, m, separation=sep, **kw)
+
+    def check(res):
+        check_impact(res)
+        if g == 0 and sep == "force" and max(taus) * w0 < 1e-20:
+            b_eff = b + sum(k_ * t_ for k_, t_ in zip(ks, taus))
+            kv = vi.impact(vi.KelvinVoigt(kinf, b_eff), m, params["v0"])
+            tc = float(kv.duration) if math.isfinite(float(kv.duration)) else 1.0 / w0
+            for q in ("duration", "restitution", "max_displacement", "max_force",
+                      "time_of_max_displacement", "time_of_max_force"):
+                a, e = float(getattr(res, q)), float(getattr(kv, q))
+                scale = tc if q.startswith("time") or q == "duration" else abs(e)
+                # (a subnormal result has fewer digits: a few of its ulps)
+                if not (a == e or abs(a - e) <= 1e-8 * max(scale, abs(e)) + 1e-321):
+                    raise AssertionError(f"{q} = {a!r}, its dashpot limit {e!r}")
+    return Input("impact.far_rates", params, [], call, check)
+
+
 def gen_drop_test(r):
     kind = r.choice(KINDS)
     spec, m, w0 = _model_params(r, kind)
@@ -601,10 +656,11 @@ def gen_formula(r):
 ENTRIES = {"model": gen_model, "methods": gen_model_methods, "from_forms": gen_from_forms,
            "impact": gen_impact, "drop_test": gen_drop_test, "critical": gen_critical,
            "v0_from_drop_height": gen_v0_from_drop_height, "sweep": gen_sweep,
-           "monte_carlo": gen_monte_carlo, "formula": gen_formula}
+           "monte_carlo": gen_monte_carlo, "formula": gen_formula, "far_rates": gen_far_rates}
 #: relative frequency of each entry in a mixed run (cost-weighted)
 WEIGHTS = {"model": 3, "methods": 2, "from_forms": 1, "impact": 6, "drop_test": 1,
-           "critical": 1, "v0_from_drop_height": 1, "sweep": 1, "monte_carlo": 1, "formula": 3}
+           "critical": 1, "v0_from_drop_height": 1, "sweep": 1, "monte_carlo": 1, "formula": 3,
+           "far_rates": 2}
 
 
 # ---------------------------------------------------------------------------

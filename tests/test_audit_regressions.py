@@ -909,3 +909,40 @@ def test_fast_branches_are_their_dashpot(case, numpy_path, monkeypatch):
                    max_displacement=c + A, time_of_max_displacement=(math.pi - phi) / w,
                    max_force=kinf * (c + A), time_of_max_force=(math.pi - phi) / w)
     assert _max_err(r, ref, 1e-6) < 1e-8
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("cls", [vi.KelvinVoigt, vi.Maxwell])
+def test_closed_forms_at_a_subnormal_velocity(cls, numpy_path, monkeypatch):
+    """x_m = x v0 / w0 was (x v0)/w0: at v0 = 5e-324 m/s (found by
+    fuzz/fuzz_library.py's far_rates entry against the Prony layer's dashpot
+    limit) x v0 is subnormal and lost its digits: 6 % off, or 0.  Every
+    characteristic is linear in v0 (times independent of it)."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    model, m = cls(46.281056165070225, 3.210074213633242e+73), 3.6940823529967944e+147
+    one = vi.impact(model, m, 1.0)
+    for v0 in (5e-324, 1e-320, 3e-310):
+        for r in (vi.impact(model, m, v0), vi.impact(model, m, np.array([v0, v0]))):
+            for q in ("max_displacement", "max_force"):
+                assert np.all(np.asarray(getattr(r, q)) / v0 == pytest.approx(
+                    float(getattr(one, q)), rel=1e-14)), (q, v0)
+
+
+def test_restitution_from_a_near_rest_drop_under_huge_gravity():
+    """v0 = 5e-324 m/s under g = 2e7 m/s^2 (fuzz_library far_rates): the
+    velocity in the solution's units (length g T^2) underflowed to 0 and the
+    restitution -v(t_c)/v0 was 'divide by zero'.  The separation speed is set
+    by gravity, so e v0 is the same for every small v0 (e = 6.3e248 at v0 =
+    1e-200 m/s); where e leaves the double range it is the ValueError naming
+    the inputs."""
+    model = vi.Prony(1645.3489919754074, [849.6057755968822] * 2,
+                     [40845.83058919465, 150.63353666065242], b=0.0)
+    m, g = 1.5594569810331527e+99, 21748512.418877114
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ev = [float(vi.impact(model, m, v0, g=g).restitution) * v0 for v0 in (1e-200, 1e-250)]
+        assert ev[1] == pytest.approx(ev[0], rel=1e-9) and ev[0] > 1e48
+        for v0 in (1e-300, 5e-324):
+            with pytest.raises(ValueError, match="restitution is not representable"):
+                vi.impact(model, m, v0, g=g)

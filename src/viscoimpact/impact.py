@@ -850,6 +850,8 @@ def _general(model, m, v0, g, separation, shape, cases=None):
                 out[key] = np.ldexp(out[key], eT)
             out["max_displacement"] = np.ldexp(out["max_displacement"], eL)
             out["max_force"] = np.ldexp(out["max_force"], eM + eL - 2 * eT)
+            # v0 subnormal in units (v0 = 5e-324 under g = 2e7): its lost digits, exactly
+            out["restitution"] *= np.where(vv > 0, np.ldexp(vv, eL - eT) / cases[5], 1.0)
     return {k: v.reshape(shape)[()] for k, v in out.items()}
 
 
@@ -860,8 +862,7 @@ def _compiled_characteristics(blk, separation, out, sl):
     search and the restitution in one loop per case), written into
     ``out[name][sl]``.  Returns the indices (within the block) of the cases it
     handed back, for the numpy path; None if it does not apply to the block
-    (``solvers.linear.needs_numpy``: relaxation times that ``merge_branches``
-    merges, or fast ones whose force the kernel's m(g - x'') loses)."""
+    (``solvers.branches.needs_numpy``: equal or fast relaxation times)."""
     kinf, b, k, tau, mm, vv, gg = blk
     if needs_numpy(kinf, k, tau, mm):
         return None
@@ -890,10 +891,9 @@ def characteristics_of(sol, separation="force"):
         target, dtarget = x, v
     ev = find_events(target, dtarget, x, v, F, dF, ddF)
     tc = ev["t_c"]
-    fin = np.isfinite(tc)
     e = np.zeros(sol.N)
-    if fin.any():
-        idx = np.nonzero(fin)[0]
+    idx = np.nonzero(np.isfinite(tc))[0]
+    with np.errstate(divide="ignore", over="ignore"):   # v0 0 in units: inf, named by the caller
         e[idx] = -v.take(idx)(tc[idx]) / sol.v0[idx] + 0.0  # no negative zero
     return dict(duration=tc, restitution=e, max_displacement=ev["x_m"],
                 time_of_max_displacement=ev["t_m"], max_force=ev["F_M"],

@@ -117,7 +117,7 @@ def _kelvin_voigt_blocks(k, b, m, v0, n, C, out, v0s, sq, w0, eta, w, s, A, tmp,
         np.multiply(tm, 2.0, out=tc)                              # t_c = 2 t_m
         np.multiply(eta, A, out=tmp); np.negative(tmp, out=tmp); np.exp(tmp, out=tmp)   # exp(-eta A)
         np.multiply(tmp, tmp, out=e)                              # e = exp(-2 eta A)
-        np.multiply(tmp, vv, out=xm); xm /= w0                    # x_m
+        _times_v0_over_w0(tmp, vv, w0, xm)                        # x_m
         # t_M: (3 theta - pi)/s for eta < 1/2, else 0
         np.multiply(th, 3.0, out=tmp); tmp -= PI; np.maximum(tmp, 0.0, out=tmp)
         np.divide(tmp, s, out=tmp, where=s != 0.0)
@@ -164,7 +164,7 @@ def maxwell_characteristics(k, b, m, v0, chunk=16384, out=None):
             np.subtract(PI, th, out=tmp); np.divide(tmp, sp, out=tmp)   # w0 t_m = (pi - theta)/sp
             np.divide(tmp, w0, out=tm)
             np.multiply(tmp, z, out=tmp); np.negative(tmp, out=tmp); np.exp(tmp, out=tmp)
-            np.multiply(z, 2.0, out=xm); xm += tmp; xm *= vv; xm /= w0
+            np.multiply(z, 2.0, out=sp); sp += tmp; _times_v0_over_w0(sp, vv, w0, xm)
             np.divide(A, w0, out=tM)                               # t_M = A/w0
             np.multiply(z, A, out=tmp); np.negative(tmp, out=tmp); np.exp(tmp, out=tmp)
             np.multiply(tmp, sq, out=FM); FM *= vv
@@ -181,6 +181,19 @@ def _A_scalar(eta, s, w, theta):
     if w >= 0.0:
         return theta / s
     return log1p((eta - 1.0) + s) / s
+
+
+def _xv(x, v0, w0):
+    """``x v0 / w0`` without the precision loss of a subnormal ``x v0`` (v0 =
+    5e-324 m/s times x = 0.94 is 5e-324 again: x_m came out 6 % off, or 0):
+    ``x (v0/w0)`` for v0 < 1 (where v0/w0 < 1e100 cannot overflow)."""
+    return x * (v0 / w0) if v0 < 1.0 else x * v0 / w0
+
+
+def _times_v0_over_w0(x, v0, w0, out):
+    """:func:`_xv` of arrays (``v0`` an array or a float) into ``out``."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        np.copyto(out, np.where(np.asarray(v0) < 1.0, x * (v0 / w0), x * v0 / w0))
 
 
 def kelvin_voigt_scalar(k, b, m, v0):
@@ -203,7 +216,7 @@ def kelvin_voigt_scalar(k, b, m, v0):
     t = t / s if t > 0.0 and s != 0.0 else 0.0        # omega0 t_M
     y = exp(-(eta * t))
     e2 = eta * 2.0
-    return (tm * 2.0, x * x, x * v0 / w0, tm, (y if y >= e2 else e2) * sq * v0, t / w0)
+    return (tm * 2.0, x * x, _xv(x, v0, w0), tm, (y if y >= e2 else e2) * sq * v0, t / w0)
 
 
 def maxwell_scalar(k, b, m, v0):
@@ -227,7 +240,7 @@ def maxwell_scalar(k, b, m, v0):
     else:                                                 # no rebound (x/0 = inf)
         tc = tm = _INF
         e = y = 0.0
-    return (tc, e, (z * 2.0 + y) * v0 / w0, tm, exp(-(z * A)) * sq * v0, A / w0)
+    return (tc, e, _xv(z * 2.0 + y, v0, w0), tm, exp(-(z * A)) * sq * v0, A / w0)
 
 
 # ---------------------------------------------------------------------------
@@ -294,7 +307,7 @@ def _kv_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
         f = y if y >= e2 else e2
         c = t_m * 2.0
         r = x * x
-        d = x * vv / w0
+        d = x * (vv / w0) if vv < 1.0 else x * vv / w0
         F = f * sq * vv
         u = t / w0
         if not _store(i, c, r, d, t_m, F, u, tc, e, xm, tm, FM, tM, rb, wr):
@@ -327,7 +340,7 @@ def _mx_loop(k, b, m, sm, v0, sv, tc, e, xm, tm, FM, tM, rb, wr):
             t_m = math.inf
             r = 0.0
             y = 0.0
-        d = (z * 2.0 + y) * vv / w0
+        d = (z * 2.0 + y) * (vv / w0) if vv < 1.0 else (z * 2.0 + y) * vv / w0
         F = math.exp(-(z * A)) * sq * vv
         u = A / w0
         if not _store(i, c, r, d, t_m, F, u, tc, e, xm, tm, FM, tM, rb, wr):

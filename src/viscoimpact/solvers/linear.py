@@ -634,14 +634,22 @@ class LinearImpactSolution:
         size during the fast transient, 1e89 times garbage of 1e75 (and its
         second derivative overflowed)."""
         if self._force is None:
+            F2 = self.x.derivative(2).scale(-self.m, self.m * self.g)
             if self.n and not (np.any(self.x0) or np.any(self.F0)):
                 F = self.x.derivative().scale(self.b, 0.0)
                 F = _add(F, self.x.scale(self.kinf))
                 for i in range(self.n):
                     F = _add(F, self._rest_branch_force(i))
-                self._force = F
-            else:
-                self._force = self.x.derivative(2).scale(-self.m, self.m * self.g)
+                # terms slower than sqrt(k0/m) from m(g - x''): there the sum of the
+                # branch forces cancels (a creep of the force of 1e-13 N under m g =
+                # 8e12 N came out 0.01 N), and x'' multiplies round-off by less
+                with np.errstate(all="ignore"):
+                    w0 = np.sqrt((self.kinf + self.k.sum(axis=1)) / self.m)[:, None]
+                    fast_l = np.abs(F.mu) > w0
+                    fast_q = np.sqrt(np.abs(F.beta * F.beta + F.w2)) > w0
+                F2 = ExpSum(F2.c0, F2.c1, F2.mu, np.where(fast_l, F.a, F2.a), F2.beta, F2.w2,
+                            np.where(fast_q, F.P, F2.P), np.where(fast_q, F.Q, F2.Q))
+            self._force = F2
         return self._force
 
     def _rest_branch_force(self, i):
