@@ -591,21 +591,45 @@ FIT_OPTIONS = {
 }
 
 
+def _fuzz_lab():
+    """fuzz_lab.py (the fit options of issue 16 and the rig inputs live there)."""
+    if sys.modules.get(__name__) is not None:
+        sys.modules.setdefault("fuzz_inputs", sys.modules[__name__])
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import fuzz_lab
+    return fuzz_lab
+
+
+#: the share of fit inputs with the options of issue 16, and of those with --rig
+P_FIT16, P_RIG = 0.6, 0.2
+
+
 def fuzz_fit(n, seed):
     """``viscoimpact fit FILE... --m --v0|--h0 --model ... [--fit-on] [--linearity] [--json]``
     on valid synthetic traces, mutated trace files and mutated options
-    (all the trace options of ``analyze`` too)."""
+    (all the trace options of ``analyze`` too); in 60 % of the inputs also
+    1-3 of the options of issue 16 (``--model auto`` or a list, ``--fix``,
+    ``--bounds``, ``--start`` with and without units, ``--criterion``,
+    ``--g0-candidates``, ``--window``, ``--interval`` with small ``--n-boot`` /
+    ``--steps``, ``--covariance``, ``--level``, ``--seed``, ``--plot``,
+    ``--report``; ``--rig`` with a raw LVM recording, ``--filter``,
+    ``--bounce``) at valid and invalid values (``fuzz_lab.fit16_options``)."""
     r = random.Random(seed)
     problems = []
     prog = Progress("fit", n)
     table = {**TRACE_OPTIONS, **FIT_OPTIONS}
-    with _in_tempdir() as tmp:
-        keep = _setup_traces(tmp, r)
+    lab = _fuzz_lab()
+    with _in_tempdir() as tmp, _fast_analysis(8):
+        keep = _setup_traces(tmp, r) + lab.fit_setup(tmp)
         for i in range(1, n + 1):
-            kind = "acceleration" if r.random() < 0.15 else "force"
+            new = r.random() < P_FIT16
+            rig = new and r.random() < P_RIG
+            kind = "acceleration" if r.random() < 0.15 and not rig else "force"
             good = "accel.csv" if kind == "acceleration" else "good.csv"
             files = [good]
-            if r.random() < 0.3:
+            if rig:
+                files = ["drop.lvm"] + (["drop.lvm"] if r.random() < 0.1 else [])
+            elif r.random() < (0.1 if new else 0.3):
                 mutate_trace(r, os.path.join(tmp, "bad.csv"))
                 files = ["bad.csv"] if r.random() < 0.5 else [good, "bad.csv"]
             elif r.random() < 0.2:
@@ -613,21 +637,32 @@ def fuzz_fit(n, seed):
             model = r.choice(FIT_MODELS[:3]) if r.random() < 0.85 else r.choice(FIT_MODELS)
             opts = [["--m", "0.1"], ["--v0", " ".join(["1.0"] * len(files))],
                     ["--model", model]]
+            if rig:
+                opts = [o for o in opts if o[0] == "--model" or r.random() < 0.4]
+                opts.append(["--rig", "rig.toml" if r.random() < 0.95 else "missing.toml"])
+            # with the options of issue 16 the rest of the line is mostly valid (or
+            # nearly every one of them is refused for another option's error)
             if r.random() < 0.2:
-                opts.append(["--fit-on", FIT_OPTIONS["--fit-on"](r)])
-            if r.random() < 0.2:
+                opts.append(["--fit-on", r.choice(["force", "displacement", "both"]) if new
+                             else FIT_OPTIONS["--fit-on"](r)])
+            if r.random() < 0.2 and (not new or len(files) > 1):
                 opts.append(["--linearity"])
             if r.random() < 0.3:
                 opts.append(["--json"])
-            opts += _trace_opts(r, kind, TRACE_OPTIONS)
-            opts = _mutate_opts(r, opts, table)
+            if not rig and (not new or r.random() < 0.2):
+                opts += _trace_opts(r, kind, TRACE_OPTIONS)
+            if new:
+                lab.fit16_options(r, opts, rig)
+            if not new or r.random() < 0.3:   # (the new options: mostly valid lines)
+                opts = _mutate_opts(r, opts, table)
             argv = ["fit", *files]
             for o in opts:
                 argv.append(o[0])
                 if len(o) > 1:
                     argv += o[1].split(" ") if o[0] in ("--v0", "--h0") else o[1:]
             # argparse keeps the last --timeout (mutated ones before it are still
-            # parsed and checked): every fit stops after 20 s, below HANG_SECONDS
+            # parsed and checked): every fit stops after 20 s (and as long
+            # for its intervals), below HANG_SECONDS
             argv += ["--timeout", "20"]
             argv = [a for a in argv if a != "--verbose"]
             p = _run_checked(argv, tmp, keep=keep)

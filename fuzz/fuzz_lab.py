@@ -236,6 +236,175 @@ def fuzz_lab(n, seed):
     return problems
 
 
+# ---------------------------------------------------------------------------
+# the fit options of issue 16, for the ``fit`` entry of fuzz_inputs.py
+
+#: parameter names of every family (identify.FAMILIES), a few that none has
+FIT_NAMES = ["k", "b", "k0", "rho", "tau", "K", "n", "c", "C", "p", "A", "g_inf", "x", "",
+             "kinf", "B"]
+FIT_VALUES = ["20", "1e5", "3e6 N/m", "300 kN/m", "0.35 ms", "3.5e-4", "0.3", "1.5", "2",
+              "20 kg", "1 s", "nan", "inf", "-inf", "-1", "0", "1e400", "5e-324", "1e308",
+              "20 N s/m", "0.02 kN*s/m", "1e5 N/m^1.5"]
+#: models: one, lists (valid, with a duplicate, an unknown or an empty item), auto
+FIT_MODEL_LISTS = ["kelvin-voigt,maxwell", "standard-solid,qlv", "hertz,hunt-crossley",
+                   "kelvin-voigt, standard-solid", "kelvin-voigt,kelvin-voigt",
+                   "kelvin-voigt,", ",", "auto,maxwell", "x,maxwell", "KV,maxwell",
+                   "maxwell,standard-solid,kelvin-voigt"]
+
+
+#: values of each parameter (SI, and with a unit) near the synthetic trace's
+GOOD = {"k": ["1e5", "3e5 N/m", "300 kN/m"], "b": ["20", "20 N s/m", "0.02 kN*s/m"],
+        "k0": ["3e6", "3 MN/m"], "rho": ["0.1", "0.5"], "tau": ["3.5e-4", "0.35 ms"],
+        "K": ["1e7", "1e7 N/m^1.5"], "n": ["1.5", "1"], "c": ["0.5", "0.5 s/m"],
+        "C": ["1e3"], "p": ["1"], "A": ["1e7"], "g_inf": ["0.3"]}
+RANGES = {"k": ("1e4", "1e7"), "b": ("1", "100"), "tau": ("0.05 ms", "5 ms"),
+          "k0": ("1e5", "1e8"), "rho": ("0.01", "0.99"), "n": ("1", "2.5"),
+          "K": ("1e5", "1e10"), "c": ("0", "10"), "A": ("1e5", "1e10"), "g_inf": ("0.01", "0.9"),
+          "C": ("1", "1e6"), "p": ("0.5", "2")}
+
+
+def _names(opts):
+    """The parameter names of the models of ``opts`` (those of every family when
+    the ``--model`` is auto, unknown or has none)."""
+    from viscoimpact.identify import FAMILIES, family_of
+    text = next((o[1] for o in opts if o[0] == "--model" and len(o) > 1), "")
+    names = []
+    for item in text.split(","):
+        try:
+            names += [q.name for q in family_of(item.strip())[0].params]
+        except ValueError:
+            pass
+    return names or sorted({q.name for f in FAMILIES.values() for q in f.params})
+
+
+def _assign(r, opts):
+    names = _names(opts)
+    name = r.choice(names) if r.random() < 0.85 else r.choice(FIT_NAMES)
+    if r.random() < 0.7:
+        value = r.choice(GOOD.get(name, ["1"]))
+    else:
+        value = r.choice(FIT_VALUES) if r.random() < 0.85 else fi.rnd_token(r)
+    if r.random() < 0.92:
+        return f"{name}={value}"
+    return r.choice([name, f"={value}", f"{name}=", f"{name}=={value}",
+                     f" {name} = {value} "])
+
+
+def _bounds(r, opts):
+    names = _names(opts)
+    name = r.choice(names) if r.random() < 0.85 else r.choice(FIT_NAMES)
+    lo, hi = RANGES.get(name, ("1e-3", "1e3"))
+    k = r.random()
+    if k < 0.65:
+        text = f"{lo}:{hi}"
+    elif k < 0.72:
+        text = f"{hi}:{lo}"                      # LO > HI
+    elif k < 0.77:
+        text = f"{lo}:{lo}"
+    elif k < 0.88:
+        text = r.choice([lo, f":{hi}", f"{lo}:", "a:b", "nan:1", "-inf:inf", "0:1e400",
+                         f"{lo}:{hi}:{hi}", ":"])
+    else:
+        text = f"{r.choice(FIT_VALUES)}:{r.choice(FIT_VALUES)}"
+    return f"{name}={text}"
+
+
+def _pick(r, good, bad, p_good=0.75):
+    return r.choice(good) if r.random() < p_good else (r.choice(bad) if r.random() < 0.8
+                                                       else fi.rnd_token(r))
+
+
+#: option -> a generator of its values (a list: several argv items), called
+#: with (random, the options so far)
+FIT16_OPTIONS = {
+    "--model": lambda r, o: r.choice(["auto", "AUTO", " auto "] if r.random() < 0.2
+                                     else FIT_MODEL_LISTS),
+    "--fix": _assign,
+    "--bounds": _bounds,
+    "--start": _assign,
+    "--criterion": lambda r, o: _pick(r, ["aicc", "bic", "aic", "aicc_ar", "bic_ar"],
+                                      ["x", "", "AICC"]),
+    "--g0-candidates": None,
+    "--window": lambda r, o: _pick(r, [["-0.003", "0.02"], ["-2 ms", "10 ms"],
+                                       ["-0.004", "0.03"]],
+                                   [["0.02", "0.01"], ["nan", "1"], ["-1", "1e9"],
+                                    ["0.0001", "0.0002"], ["0.01", "0.01"], ["-inf", "inf"],
+                                    ["1 kg", "2 kg"], ["0", "0.01"]]),
+    "--interval": lambda r, o: _pick(r, ["covariance", "profile", "bootstrap", "mcmc",
+                                         "bootstrap", "mcmc"], ["x", "", "MCMC"], 0.9),
+    "--covariance": lambda r, o: _pick(r, ["ar", "hac", "max"], ["x", ""]),
+    "--level": lambda r, o: _pick(r, ["0.95", "0.5", "0.9", "0.683"],
+                                  ["0", "1", "1.5", "-0.1", "nan", "95", "0.95 s"]),
+    "--n-boot": lambda r, o: _pick(r, ["10", "12"], ["9", "0", "-1", "x", "1e3"], 0.75),
+    "--steps": lambda r, o: _pick(r, ["20", "24"], ["19", "0", "x", "1e3"], 0.75),
+    "--seed": lambda r, o: _pick(r, ["1", "0", "12345"], ["-1", "x", "1.5"], 0.75),
+    "--plot": lambda r, o: _pick(r, ["figs"], ["", "good.csv", "nofolder/figs",
+                                               "sub/keep.txt", "sub"], 0.6),
+    "--report": lambda r, o: _pick(r, ["rep"], ["", "good.csv", "nofolder/rep", "sub",
+                                                "sub/keep.txt"], 0.6),
+}
+#: options with real cost (a figure per file ~1 s, a report ~0.8 s, auto 8 fits)
+FIT16_SLOW = {"--plot": 0.15, "--report": 0.3}
+RIG_OPTIONS = {
+    "--filter": lambda r, o: OPTIONS["--filter"](r),
+    "--bounce": lambda r, o: OPTIONS["--bounce"](r),
+    "--window": lambda r, o: r.choice([["0.01", "0.03"], ["0.015", "0.02"], ["0", "1e9"]])
+    if r.random() < 0.5 else FIT16_OPTIONS["--window"](r, o),
+}
+
+
+def fit_setup(tmp):
+    """A raw LVM recording and its rig file in ``tmp`` (the ``--rig`` inputs of
+    the fit entry); the names to keep."""
+    rec, _, _ = scenario(2, bounces=2, post=20e-3, pre=15e-3)
+    write(rec, os.path.join(tmp, "drop.lvm"), "lvm")
+    with open(os.path.join(tmp, "rig.toml"), "w") as fh:
+        fh.write(RIG_TOML)
+    return ["drop.lvm", "rig.toml"]
+
+
+def fit16_options(r, opts, rig):
+    """Add 1-3 of the options of issue 16 to ``opts`` (lists ``[name, value...]``),
+    valid values mostly, and sizes that keep a fit cheap (``--n-boot 10``,
+    ``--steps 20`` with their intervals); with ``rig`` the raw-recording options
+    too.  A model ``auto`` or a list replaces the ``--model`` of ``opts``."""
+    table = dict(FIT16_OPTIONS, **(RIG_OPTIONS if rig else {}))
+    names = r.sample(sorted(table), r.choice([1, 1, 2, 3]))
+    if "--model" in names:                 # first: the names of --fix etc. follow it
+        names.remove("--model")
+        names.insert(0, "--model")
+    if "--g0-candidates" in names and r.random() < 0.7:   # (it needs several models)
+        opts[:] = [o for o in opts if o[0] != "--model"] + [["--model",
+                                                            r.choice(FIT_MODEL_LISTS[:3])]]
+    for name in names:
+        if name in FIT16_SLOW and r.random() > FIT16_SLOW[name]:
+            continue
+        gen = table[name]
+        if gen is None:
+            opts.append([name])
+            continue
+        v = gen(r, opts)
+        if name == "--model":
+            if v.strip().lower() == "auto" and r.random() < 0.7:
+                v = r.choice(FIT_MODEL_LISTS[:3])    # auto: 8 fits; in 30 % of these
+            opts[:] = [o for o in opts if o[0] != "--model"]
+        opts.append([name, *(v if isinstance(v, list) else [v])])
+        method = {"--n-boot": "bootstrap", "--steps": "mcmc",
+                  "--seed": r.choice(["bootstrap", "mcmc"])}.get(name)
+        if method and not any(o[0] == "--interval" for o in opts) and r.random() < 0.7:
+            opts.append(["--interval", method])     # (they apply to that interval only)
+        if name == "--interval" and v in ("bootstrap", "mcmc") and r.random() < 0.9:
+            opts.append(["--n-boot", "10"] if v == "bootstrap" else ["--steps", "20"])
+            if r.random() < 0.5:
+                opts.append(["--seed", "1"])
+    if ["--interval", "mcmc"] in opts and not any(o[0] == "--steps" for o in opts):
+        # never the default 600 steps: an MCMC that --timeout stops prints emcee's
+        # traceback (identify/intervals.py raises _FitStopped in log_prob; reported,
+        # seed 20261214 of this entry); until it is fixed the entry keeps it short
+        opts.append(["--steps", "20"])
+    return opts
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=2000)

@@ -214,3 +214,58 @@ def test_a_second_ctrl_c_after_the_block_prints_no_second_line(monkeypatch, caps
     code = _common.run(build_parser, [])
     err = capsys.readouterr().err
     assert (code, err) == (143, "viscoimpact: interrupted\n")
+
+
+def test_the_result_is_flushed_before_the_handlers_are_restored(monkeypatch):
+    """signals entry, seed 152002, input 501: SIGTERM after ``interrupts()`` had
+    restored the default handler killed the command with its CSV in place and
+    its printed result still in the buffer of the redirected stdout."""
+    import io
+    from viscoimpact import _files
+    from viscoimpact.cli import _common
+
+    class Buffered(io.StringIO):
+        flushed = False
+
+        def flush(self):
+            Buffered.flushed = True
+
+    seen = []
+    real_restore = _files._restore
+
+    def restore(saved):
+        seen.append(Buffered.flushed)
+        real_restore(saved)
+
+    def command(args, out):
+        print("result", file=out)
+        return 0
+
+    def build_parser():
+        import argparse
+        p = argparse.ArgumentParser()
+        p.set_defaults(func=lambda args, out: command(args, sys.stdout))
+        return p
+
+    monkeypatch.setattr(_files, "_restore", restore)
+    monkeypatch.setattr(sys, "stdout", Buffered())
+    assert _common.run(build_parser, []) == 0
+    assert seen == [True]
+
+
+def test_the_fit_entry_draws_every_option_of_issue_16():
+    """The fit entry (its CI slice above runs 40 of these lines) gives every
+    option of issue 16 -- and, with --rig, those of raw recordings -- valid and
+    invalid values; an MCMC never runs the default 600 steps (see fuzz_lab)."""
+    import random
+    lab = fuzz._fuzz_lab()
+    r = random.Random(1)
+    seen, mcmc_without_steps = set(), 0
+    for _ in range(3000):
+        opts = [["--m", "0.1"], ["--v0", "1.0"], ["--model", "kelvin-voigt"]]
+        lab.fit16_options(r, opts, r.random() < 0.3)
+        seen |= {o[0] for o in opts}
+        mcmc_without_steps += ["--interval", "mcmc"] in opts and not any(
+            o[0] == "--steps" for o in opts)
+    assert set(lab.FIT16_OPTIONS) | set(lab.RIG_OPTIONS) <= seen
+    assert mcmc_without_steps == 0

@@ -336,11 +336,23 @@ def run(build_parser, argv=None):
             if received_signal() is not None:  # caught on the way, but it was received
                 said = _interrupted(Interrupted(received_signal()), verbose)
                 return said
+            _flush_stdout()                    # before the handlers are restored
             return code
     except KeyboardInterrupt as exc:           # one held back to the end of the block,
         if said is not None:                   # or a second Ctrl-C once the handlers are
             return said                        # restored (fuzz signals: a second line)
         return _interrupted(exc, verbose)
+
+
+def _flush_stdout():
+    """Flush the printed result while a signal still unwinds the command: once
+    ``interrupts()`` has restored the handlers, SIGTERM kills the process, and
+    a result still in the buffer of a piped or redirected stdout was lost with
+    the files already in place (fuzz signals, seed 152002, input 501)."""
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError):             # closed, or a closed pipe (| head)
+        pass
 
 
 def _interrupted(exc, verbose):
