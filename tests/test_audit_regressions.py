@@ -946,3 +946,19 @@ def test_restitution_from_a_near_rest_drop_under_huge_gravity():
         for v0 in (1e-300, 5e-324):
             with pytest.raises(ValueError, match="restitution is not representable"):
                 vi.impact(model, m, v0, g=g)
+
+
+def test_sweep_whose_forces_sum_beyond_the_double_range_warns_never():
+    """fuzz_library seed 149 on 77e2f51, input 91690: max_force ~1.7e308 N in
+    every case (v0 = 1e308) is finite, but the one-reduction check of the
+    results summed them to inf ('overflow encountered in reduce' escaped); that
+    false alarm is looked at case by case, without a warning."""
+    grid = dict(tau=[0.005458866364834796, 0.006004753001318276], m=[0.011126799082752, 0.02])
+    fixed = dict(k0=373.3922679864881, kinf=112.01768039594643, v0=1e308)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.sweep(vi.StandardSolid, grid=grid, fixed=fixed)
+        for i, tau in enumerate(grid["tau"]):
+            for j, m in enumerate(grid["m"]):
+                one = vi.impact(vi.StandardSolid(fixed["k0"], fixed["kinf"], tau), m, 1e308)
+                assert np.asarray(r["max_force"])[i, j] == float(one.max_force) > 1e308

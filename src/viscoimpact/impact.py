@@ -688,17 +688,17 @@ def _case_inputs(model, m, v0, g):
 
 def _finite(a):
     """True proves that the float array ``a`` holds no NaN and no infinity:
-    its sum is finite (one reduction; a sum beyond the double range of
-    finite entries is only a false alarm, and the entries are then looked at
-    one by one)."""
-    s = float(np.add.reduce(a, axis=None))
-    return -_INF < s < _INF
+    its sum is finite (one reduction; a sum beyond the double range of finite
+    entries is a false alarm, without a warning: the entries are then looked at)."""
+    with np.errstate(over="ignore", invalid="ignore"):      # (sweep at v0 = 1e308)
+        return -_INF < float(np.add.reduce(a, axis=None)) < _INF
 
 
 def _no_nan(a):
     """True proves that ``a`` holds no NaN: its sum is not NaN (a false alarm
     only for entries of both infinities)."""
-    s = float(np.add.reduce(a, axis=None))
+    with np.errstate(over="ignore", invalid="ignore"):
+        s = float(np.add.reduce(a, axis=None))
     return s == s
 
 
