@@ -35,3 +35,22 @@ def test_mcmc_of_correlated_unbounded_parameters_runs_and_covers_the_fit():
     # the chain stays around the best fit of the damping (well identified)
     assert iv["c"][0] < r.params["c"] < iv["c"][1]
     assert iv["n"][0] < r.params["n"] < iv["n"][1]
+
+
+def test_mcmc_out_of_time_prints_no_traceback(capfd):
+    """The time budget ends the chain between steps: emcee printed the traceback of
+    the stop raised inside the log-probability ("emcee: Exception while calling your
+    likelihood function", 7 lines) before the command's one-line error (fuzz ``fit``
+    entry: ``fit good.csv --interval mcmc --timeout 1``)."""
+    mdl, truth = recovery.truth_model("hunt-crossley")
+    t, F = synthesize_trace(mdl, 0.1, h0=0.05, rate=50e3, pre=1e-3, post=0.5e-3,
+                            t_impact=1e-3 + 0.37 / 50e3)
+    rng = np.random.default_rng(1)
+    an = analyze_trace(t, F + 5e-3 * F.max() * rng.standard_normal(t.size), "force", 0.1,
+                       h0=0.05)
+    r = idf.fit("hunt-crossley", an)
+    capfd.readouterr()
+    with pytest.raises(ValueError, match="the MCMC ran only"):
+        r.conf_interval("mcmc", 0.95, steps=100000, burn=10, seed=1, timeout=1e-9)
+    out, err = capfd.readouterr()
+    assert "Traceback" not in err + out and "emcee" not in err + out, err

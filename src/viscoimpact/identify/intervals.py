@@ -443,8 +443,6 @@ def _mcmc(res, level, deadline, walkers=None, steps=600, burn=None, seed=None):
         U = np.atleast_2d(U)
         out = np.full(U.shape[0], -np.inf)
         ok = np.all((U > lb) & (U < ub), axis=1)
-        if deadline is not None and time.monotonic() > deadline:
-            raise _FitStopped()
         if ok.any():
             R = prob.evaluate([res._eng.natural(u) for u in U[ok]])
             vals = []
@@ -475,13 +473,17 @@ def _mcmc(res, level, deadline, walkers=None, steps=600, burn=None, seed=None):
     p0 = np.clip(p0, lo_in, hi_in)
     sampler = emcee.EnsembleSampler(walkers, p, log_prob, vectorize=True)
     sampler._random = np.random.RandomState(int(rng.integers(2 ** 31)))   # reproducible
-    done = steps
-    try:
-        # (emcee's check of the initial state refuses a ball with a condition number
-        # above 1e8, which correlated parameters give by nature)
-        sampler.run_mcmc(p0, steps, progress=False, skip_initial_state_check=True)
-    except _FitStopped:
-        done = sampler.iteration
+    # The time budget is checked between steps, not raised inside log_prob:
+    # emcee prints the traceback of any exception of the log-probability before
+    # re-raising it (the command line printed 7 lines of it before its one-line
+    # error; fuzz `fit` entry).  A step costs one vectorised solve of the walkers.
+    # (emcee's check of the initial state refuses a ball with a condition number
+    # above 1e8, which correlated parameters give by nature)
+    for _ in sampler.sample(p0, iterations=steps, progress=False,
+                            skip_initial_state_check=True):
+        if deadline is not None and time.monotonic() > deadline:
+            break
+    done = sampler.iteration
     if done <= burn + 10:
         raise ValueError(f"the MCMC ran only {done} steps (timeout?): too few after a burn-in "
                          f"of {burn}")
