@@ -130,7 +130,9 @@ def _dist_param(value, name, what, units=None, **kw):
     arr = as_param(value, label, **kw)
     if arr.ndim:
         raise ValueError(f"{label} must be a single number, got an array of shape {arr.shape}")
-    return float(arr), units
+    # + 0.0: a sd of -0.0 passes ">= 0" but numpy's draws refuse it ("scale < 0",
+    # naming no parameter; fuzz/fuzz_library.py seed 149)
+    return float(arr) + 0.0, units
 
 
 def _draw(dist, n, rng, name):
