@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import tempfile
 import threading
 
@@ -380,6 +381,7 @@ class _State:
     pending = None        # a signal received in a critical section
     raised = None         # the signal already raised (later ones are not)
     temporaries = set()   # files to remove if the outermost block fails
+    hook = None           # the sys.unraisablehook the outermost block replaced
 
 
 def _handler(signum, frame):
@@ -421,6 +423,32 @@ def _install():
     return saved
 
 
+def _resend(signum):
+    # from another thread, after the finaliser has returned: the handler then
+    # raises in the main thread's ordinary code (if it lands in a finaliser
+    # again, the hook sends it once more)
+    import time
+    time.sleep(0.001)
+    try:
+        os.kill(os.getpid(), signum)
+    except OSError:
+        pass
+
+
+def _unraisable(unraisable):
+    """sys.unraisablehook inside the block: an :class:`Interrupted` raised in a
+    finaliser (a ``__del__``, a weak-reference callback, importlib's module-lock
+    callback) can only be printed and dropped by Python, and the command would
+    go on; it is sent again instead (fuzz ``signals`` entry)."""
+    exc = unraisable.exc_value
+    if (isinstance(exc, Interrupted) and _State.depth and _State.raised == exc.signum
+            and _State.hook is not None):
+        _State.raised = None
+        threading.Thread(target=_resend, args=(exc.signum,), daemon=True).start()
+        return
+    (_State.hook or sys.__unraisablehook__)(unraisable)
+
+
 def _restore(saved):
     for signum, old in saved.items():
         try:
@@ -458,6 +486,8 @@ class interrupts:
             _State.pending = _State.raised = None
             _State.temporaries = set()
             _State.saved = _install()
+            if _State.saved:
+                _State.hook, sys.unraisablehook = sys.unraisablehook, _unraisable
         _State.depth += 1
         return self
 
@@ -473,6 +503,8 @@ class interrupts:
             _State.temporaries = set()
             _restore(_State.saved)
             _State.saved = {}
+            if _State.hook is not None:
+                sys.unraisablehook, _State.hook = _State.hook, None
             pending = _State.pending if _State.raised is None else None
             _State.pending = _State.raised = None
         finally:

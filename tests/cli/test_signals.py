@@ -164,6 +164,38 @@ def test_sigterm_raises_interrupted_inside_the_block_only():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def test_a_signal_that_lands_in_a_finaliser_is_not_lost(capfd):
+    """A weak-reference callback (matplotlib's while a figure is torn down,
+    importlib's module lock during a lazy import) in which the handler raised:
+    Python printed "Exception ignored in ..." and dropped the interrupt, and the
+    command went on (fuzz ``signals`` entry, seed 152).  It is sent again."""
+    import weakref
+
+    class A:
+        pass
+
+    hook = sys.unraisablehook
+    went_on = False
+    with pytest.raises(_files.Interrupted) as info:
+        with _files.interrupts():
+            a = A()
+
+            def cb(ref):
+                os.kill(os.getpid(), signal.SIGTERM)
+                sum(range(1000))            # the handler runs here, in the callback
+            r = weakref.ref(a, cb)          # noqa: F841 - kept alive for its callback
+            del a
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:
+                sum(range(1000))
+            went_on = True
+    assert not went_on
+    assert info.value.signum == signal.SIGTERM
+    assert "Exception ignored" not in capfd.readouterr().err
+    assert sys.unraisablehook is hook                          # restored
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
 def test_a_handler_of_the_callers_is_kept():
     seen = []
     old = signal.signal(signal.SIGHUP, lambda s, f: seen.append(s))
