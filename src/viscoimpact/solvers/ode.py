@@ -754,14 +754,10 @@ def _run(system, method, t_span, y0, events, rtol=RTOL):
         return unit * np.asarray(system.rhs(unit * s, y), float)
     kw = {} if method == "DOP853" else {"jac": lambda s, y: unit * system.jac(unit * s, y)}
     try:
-        # a state that leaves the double range overflows in the force law and in
-        # scipy's steps (warnings that escaped before the RuntimeError below); it
-        # is an error, raised after the integration, never a warning
-        with np.errstate(all="ignore"):
-            sol = solve_ivp(rhs, (t_span[0] / unit, t_span[1] / unit), y0, method=method,
-                            rtol=rtol, atol=ATOL_SCALE * system.scale * (rtol / RTOL),
-                            dense_output=True, events=[_scaled_event(e, unit) for e in events],
-                            **kw)
+        sol = solve_ivp(rhs, (t_span[0] / unit, t_span[1] / unit), y0, method=method,
+                        rtol=rtol, atol=ATOL_SCALE * system.scale * (rtol / RTOL),
+                        dense_output=True, events=[_scaled_event(e, unit) for e in events],
+                        **kw)
     except _WorkExceeded:
         raise RuntimeError(
             f"the contact neither ended nor settled within {MAX_RHS_EVALS} evaluations of "
@@ -770,10 +766,6 @@ def _run(system, method, t_span, y0, events, rtol=RTOL):
             f"supported domain") from None
     if sol.status == -1:
         raise RuntimeError(f"solve_ivp ({method}) failed: {sol.message}")
-    if not np.all(np.isfinite(sol.y)):
-        raise RuntimeError(
-            f"the state of the impact left the floating-point range during the integration "
-            f"({method}); the time scales of this case are outside the supported domain")
     sol.t = sol.t * unit                        # back in seconds
     sol.t_events = [te * unit for te in sol.t_events]
     sol.sol = _InSeconds(sol.sol, unit)
