@@ -17,14 +17,19 @@ from viscoimpact.lab.synthesis import synthesize_trace
 pytest.importorskip("emcee")
 
 
-def test_mcmc_of_correlated_unbounded_parameters_runs_and_covers_the_fit():
-    mdl, truth = recovery.truth_model("hunt-crossley")
+def _hunt_crossley_fit(seed):
+    """A Hunt--Crossley fit of a noisy synthetic drop (noise 0.5 % of the peak)."""
+    mdl, _ = recovery.truth_model("hunt-crossley")
     t, F = synthesize_trace(mdl, 0.1, h0=0.05, rate=50e3, pre=1e-3, post=0.5e-3,
                             t_impact=1e-3 + 0.37 / 50e3)
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     an = analyze_trace(t, F + 5e-3 * F.max() * rng.standard_normal(t.size), "force", 0.1,
                        h0=0.05)
-    r = idf.fit("hunt-crossley", an)
+    return idf.fit("hunt-crossley", an)
+
+
+def test_mcmc_of_correlated_unbounded_parameters_runs_and_covers_the_fit():
+    r = _hunt_crossley_fit(0)
     assert not np.isfinite(r._eng.lb[0])              # K: (0, inf) -> internal (-inf, inf)
     assert any("correlation beyond 0.999" in f for f in r.flags["K"])
     iv = r.conf_interval("mcmc", 0.95, steps=40, burn=10, seed=1)
@@ -42,13 +47,7 @@ def test_mcmc_out_of_time_prints_no_traceback(capfd):
     the stop raised inside the log-probability ("emcee: Exception while calling your
     likelihood function", 7 lines) before the command's one-line error (fuzz ``fit``
     entry: ``fit good.csv --interval mcmc --timeout 1``)."""
-    mdl, truth = recovery.truth_model("hunt-crossley")
-    t, F = synthesize_trace(mdl, 0.1, h0=0.05, rate=50e3, pre=1e-3, post=0.5e-3,
-                            t_impact=1e-3 + 0.37 / 50e3)
-    rng = np.random.default_rng(1)
-    an = analyze_trace(t, F + 5e-3 * F.max() * rng.standard_normal(t.size), "force", 0.1,
-                       h0=0.05)
-    r = idf.fit("hunt-crossley", an)
+    r = _hunt_crossley_fit(1)
     capfd.readouterr()
     with pytest.raises(ValueError, match="the MCMC ran only"):
         r.conf_interval("mcmc", 0.95, steps=100000, burn=10, seed=1, timeout=1e-9)
