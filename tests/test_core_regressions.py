@@ -1,6 +1,7 @@
 """Regression tests of bugs found in the exact core (each names its finder)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -65,8 +66,12 @@ def test_nonlinear_case_with_far_apart_time_scales_is_an_error_not_a_hang():
     from viscoimpact.models import nonlinear as NL
     mdl = NL.PowerLawDamped(4.970704166833726e-16, 98246660.36768271, 0.9920519340773554,
                             0.9706097669804161)
-    with pytest.raises(RuntimeError, match="outside the supported domain"):
-        vi.impact(mdl, 1.0, 1.0, g=9.80665)    # (before: no return for hours)
+    # no warning escapes before the error (overflow in the force law and in
+    # scipy's steps did, on both paths)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RuntimeError, match="outside the supported domain"):
+            vi.impact(mdl, 1.0, 1.0, g=9.80665)    # (before: no return for hours)
     # a normal case of the same family is far from the bound
     r = vi.impact(NL.PowerLawDamped(1e7, 1e3, 1.5, 0.25), 0.1, 1.0, g=9.81)
     assert r.rebound and 0 < r.restitution < 1
