@@ -962,3 +962,66 @@ def test_sweep_whose_forces_sum_beyond_the_double_range_warns_never():
             for j, m in enumerate(grid["m"]):
                 one = vi.impact(vi.StandardSolid(fixed["k0"], fixed["kinf"], tau), m, 1e308)
                 assert np.asarray(r["max_force"])[i, j] == float(one.max_force) > 1e308
+
+
+_LIGHT_PAIRS = [   # fuzz_library.py seed 150 (far_rates), inputs 9175 and 12165
+    (7461570.28, [415923.657] * 3, [1.17876, 0.003117, 1.29663], 1.262e25, 9.80665, "overlap"),
+    (3628.96, [6028.61] * 3, [4.16e29, 8.93e26, 8.67e29], 4.05e80, 2.94e5, "force"),
+    (3628.96, [6028.61] * 3, [4.16e29, 8.93e26, 8.67e29], 4.05e80, 2.94e5, "overlap"),
+]
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("case", _LIGHT_PAIRS)
+def test_light_damping_below_the_eigenvalue_round_off(case, numpy_path, monkeypatch):
+    """Three branches relaxing 1e9 times faster than the contact damp its
+    oscillation by a = b_eff/(2m), b_eff = sum k_i tau_i, some 1e-11 of its
+    frequency: below the eigenvalue solver's round-off (eps times the fastest
+    root), which gave the pair a decay rate of the wrong sign (a growing
+    oscillation), and the search ran into its grid-point RuntimeError or for
+    more than 60 CPU-s.  From rest under gravity the layer is the
+    Kelvin-Voigt one (kinf, b_eff) to ~(omega tau)^2: x = c (1 - exp(-a t)
+    (cos w t + (a/w) sin w t)), c = m g/kinf, no rebound, whose maximum
+    c (1 + exp(-a pi/w)) is at pi/w (the force's too, to ~a/w)."""
+    kinf, k, tau, m, g, sep = case
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau), m, 5e-324, g=g, separation=sep)
+    b_eff = sum(ki * ti for ki, ti in zip(k, tau))
+    a = b_eff / (2 * m)
+    w = math.sqrt(kinf / m - a * a)
+    c = m * g / kinf
+    assert not bool(r.rebound) and float(r.duration) == math.inf
+    assert float(r.restitution) == 0.0
+    xm = c * (1 + math.exp(-a * math.pi / w))
+    assert float(r.max_displacement) == pytest.approx(xm, rel=1e-13)
+    assert float(r.time_of_max_displacement) == pytest.approx(math.pi / w, rel=1e-9)
+    assert float(r.max_force) == pytest.approx(kinf * xm, rel=1e-9)
+    assert float(r.time_of_max_force) == pytest.approx(math.pi / w, rel=1e-6)
+
+
+def test_light_pair_decay_rate_against_40_digits():
+    """The refined pair of input 9175 against mpmath's root of the
+    characteristic function (40 digits): the decay rate to 1e-12 of itself
+    (np.linalg.eigvals alone: +8.6e-10 for -4.9e-11, in the time unit
+    sqrt(m/k0))."""
+    mp = pytest.importorskip("mpmath")
+    from viscoimpact.solvers.linear import LinearImpactSolution
+    kinf, k, tau, m = 7461570.28, [415923.657] * 3, [1.17876, 0.003117, 1.29663], 1.262e25
+    sig = math.sqrt((kinf + sum(k)) / m)
+    kap = kinf / m / sig ** 2
+    ki = [x / m / sig ** 2 for x in k]
+    li = [1 / t / sig for t in tau]
+    with mp.workdps(40):
+        def f(s):
+            return s * s + kap + s * sum(mp.mpf(a) / (s + mp.mpf(b)) for a, b in zip(ki, li))
+        true = mp.findroot(f, mp.mpc(0, math.sqrt(kap)))
+    roots = np.array([[complex(-1e-9, float(true.imag)), complex(-1e-9, -float(true.imag)), -1.0]])
+    out = LinearImpactSolution._refine_light_pairs(
+        roots, 1, np.zeros((1, 1)), np.full((1, 1), kap), np.array(ki)[None, None, :],
+        np.array(li)[None, None, :])
+    assert out[0, 0].real == pytest.approx(float(true.real), rel=1e-12)
+    assert out[0, 0].imag == pytest.approx(float(true.imag), rel=1e-15)
+    assert out[0, 1] == np.conj(out[0, 0]) and out[0, 2] == -1.0

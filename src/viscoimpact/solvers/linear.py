@@ -536,19 +536,22 @@ class LinearImpactSolution:
         return out
 
     def _check_roots(self, idx, z, e, roots):
-        r"""The eigenvalues (in the time unit 1/sigma, sigma = 2^e) must be roots
-        of the characteristic function in partial-fraction form,
+        r"""The eigenvalues (in the time unit 1/sigma, sigma = 2^e), their
+        lightly damped pairs refined (:meth:`_refine_light_pairs`), must be
+        roots of the characteristic function in partial-fraction form,
         :math:`f(s) = s^2 + \beta s + \kappa_\infty + s\sum_i \kappa_i/(s + \lambda_i)`
         (unit mass; without the x row, :math:`f(s)/s`), to a relative residual
         of 1e-6 of its terms.  An eigenvalue solver is backward stable for the
         matrix, not for the parameters: with time scales ~1e30 apart the slow
-        roots are lost (NaN histories); that is an error naming the rates."""
+        roots are lost (NaN histories); that is an error naming the rates.
+        Returns the roots."""
         sig = np.ldexp(1.0, e)[:, None]
         m = self.m[idx][:, None]
         beta = self.b[idx][:, None] / m / sig
         kap = self.kinf[idx][:, None] / m / sig ** 2
         ki = self.k[idx][:, None, :] / m[:, :, None] / (sig ** 2)[:, :, None]
         li = 1.0 / self.tau[idx][:, None, :] / sig[:, :, None]
+        roots = self._refine_light_pairs(roots, z, beta, kap, ki, li)
         s_ = roots
         with np.errstate(all="ignore"):
             br = ki / (s_[:, :, None] + li)
@@ -571,11 +574,51 @@ class LinearImpactSolution:
                 f"rates span {lam.min():.3g} .. {lam.max():.3g} 1/s (kinf={self.kinf[idx][i]:.6g}, "
                 f"b={self.b[idx][i]:.6g}, k={self.k[idx][i].tolist()}, "
                 f"tau={self.tau[idx][i].tolist()}, m={self.m[idx][i]:.6g})")
+        return roots
+
+    @staticmethod
+    def _refine_light_pairs(roots, z, beta, kap, ki, li):
+        r"""Lightly damped pairs :math:`s = -a \pm i\omega`, :math:`a \le
+        10^{-4}\omega`, again by two Newton steps on :math:`f` from
+        :math:`i\omega`.  The eigenvalue solver places every root to about
+        :math:`\epsilon` times the largest, so the decay rate :math:`a` of a
+        pair next to branches relaxing 1e9 times faster came out with the
+        wrong sign (a growing oscillation; ``fuzz_library.py`` seed 150, input
+        9175).  At :math:`s = i\omega` the imaginary part of :math:`f`,
+        :math:`\beta\omega + \sum_i \kappa_i\omega\lambda_i/(\omega^2 +
+        \lambda_i^2)`, is a sum of positive terms, so the first step gives
+        :math:`a` to round-off of itself (first-order perturbation); the
+        second removes its :math:`O(a/\omega)` error."""
+        cpx = (roots.imag > 0) & (np.abs(roots.real) <= 1e-4 * np.abs(roots.imag))
+        if not cpx.any():
+            return roots
+        rows, cols = np.nonzero(cpx)
+        s = 1j * roots.imag[rows, cols]
+        b, k0, kb, lb = beta[rows, 0], kap[rows, 0], ki[rows, 0, :], li[rows, 0, :]
+        with np.errstate(all="ignore"):
+            for _ in range(2):
+                q = s[:, None] + lb
+                br = kb / q
+                if z == 1:
+                    f = s * s + b * s + k0 + s * br.sum(axis=1)
+                    fp = 2.0 * s + b + (kb * lb / (q * q)).sum(axis=1)
+                else:
+                    f = s + b + br.sum(axis=1)
+                    fp = 1.0 - (kb / (q * q)).sum(axis=1)
+                s = s - f / fp
+        good = np.isfinite(s) & (s.imag > 0)
+        out = roots.copy()
+        r, c = rows[good], cols[good]
+        out[r, c] = s[good]
+        # the conjugate partner: the root nearest the conjugate of the old root
+        part = np.argmin(np.abs(roots[r] - np.conj(roots[r, c])[:, None]), axis=1)
+        out[r, part] = np.conj(s[good])
+        return out
 
     @staticmethod
     def _factorise_unit(A, check=None):
         """Root groups of the matrices A (cases on axis 0): a list of
-        (positions, groups); ``check(roots)`` vets eigenvalues."""
+        (positions, groups); ``check(roots)`` vets (and refines) eigenvalues."""
         N = A.shape[0]
         idx = np.arange(N)
         d = A.shape[1]
@@ -605,7 +648,7 @@ class LinearImpactSolution:
                 return [(idx, _Groups([(p, r, w2)], [mu]))]
         roots = np.linalg.eigvals(A)
         if check is not None:
-            check(roots)
+            roots = check(roots)
         ncplx = (roots.imag > 0).sum(axis=1)
         out = []
         for c in np.unique(ncplx):
