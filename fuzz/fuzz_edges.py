@@ -429,17 +429,32 @@ def _mark_entered():
 
 
 def _sweep_child():
-    from viscoimpact import sweep
+    """``sweep(out=DIR)`` as a program using it would call it: inside its own
+    ``interrupts()`` block, so that the one line is printed before the
+    handlers are restored (printed after them, a second signal could kill
+    the child first: reported as "stopped part way", seed 154, input 6820,
+    although the sweep had cleaned up)."""
+    from viscoimpact import _files, sweep
     from viscoimpact.models.linear import StandardSolid
     nk, nt, chunk = SWEEP
-    try:
-        sweep(StandardSolid, {"k0": np.linspace(1e6, 5e6, nk), "kinf": [3e5],
-                              "tau": np.linspace(1e-4, 1e-3, nt)},
-              fixed={"m": 0.1, "v0": 1.0}, out="out", chunk_size=chunk)
-    except KeyboardInterrupt as exc:
-        print("viscoimpact: interrupted", file=sys.stderr)
+    said = None
+
+    def interrupted(exc):
+        with _files.critical():
+            print("viscoimpact: interrupted", file=sys.stderr, flush=True)
         return 128 + getattr(exc, "signum", signal.SIGINT)
-    return 0
+    try:                                    # (as cli._common.run does)
+        with _files.interrupts():
+            try:
+                sweep(StandardSolid, {"k0": np.linspace(1e6, 5e6, nk), "kinf": [3e5],
+                                      "tau": np.linspace(1e-4, 1e-3, nt)},
+                      fixed={"m": 0.1, "v0": 1.0}, out="out", chunk_size=chunk)
+            except KeyboardInterrupt as exc:
+                said = interrupted(exc)
+                return said
+            return 0
+    except KeyboardInterrupt as exc:        # held back to the end of the block
+        return said if said is not None else interrupted(exc)
 
 
 #: ``simulate --points`` of the children: log-uniform in 2 ... POINTS_MAX (an
