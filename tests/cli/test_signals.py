@@ -344,3 +344,31 @@ def test_main_in_process_interrupted(tmp_path, capsys, monkeypatch):
     assert capsys.readouterr().err == "viscoimpact: interrupted\n"
     assert os.listdir(tmp_path) == []
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_a_status_line_is_written_whole_before_the_interrupt():
+    """``print`` wrote a line and its newline apart; a SIGTERM between them
+    joined it to the next line (fuzz ``signals`` seed 156: ``wrote h.csv
+    (...)viscoimpact: interrupted``).  ``say`` writes it in one piece, in a
+    critical section: the signal is raised after it."""
+    from viscoimpact.cli._common import say
+
+    class Stream:
+        def __init__(self):
+            self.parts = []
+
+        def write(self, text):
+            os.kill(os.getpid(), signal.SIGTERM)
+            sum(range(10000))                   # the handler would run here
+            self.parts.append(text)
+
+        def flush(self):
+            pass
+    s = Stream()
+    with pytest.raises(_files.Interrupted):
+        with _files.interrupts():
+            say("viscoimpact: wrote h.csv (2 rows)", s)
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:
+                sum(range(1000))
+    assert s.parts == ["viscoimpact: wrote h.csv (2 rows)\n"]

@@ -311,7 +311,19 @@ def json_value(v):
 
 
 def _error(message):
-    print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+    say(f"{PROG}: error: {_one_line(message)}")
+
+
+def say(line, stream=None):
+    """Write one status ``line`` (default: to stderr) whole: in one write, in
+    a critical section, flushed.  ``print`` writes the text and its newline
+    apart, and a signal between them joined the line to ``viscoimpact:
+    interrupted`` (fuzz ``signals`` seed 156: ``wrote h.csv (...)viscoimpact:
+    interrupted``)."""
+    stream = sys.stderr if stream is None else stream
+    with critical():
+        stream.write(f"{line}\n")
+        stream.flush()
 
 
 def run(build_parser, argv=None):
@@ -360,8 +372,7 @@ def _interrupted(exc, verbose):
         with critical():
             if verbose:
                 traceback.print_exception(exc)
-            print(f"{PROG}: interrupted", file=sys.stderr)
-            sys.stderr.flush()
+            say(f"{PROG}: interrupted")
     except (OSError, ValueError):              # stderr closed as well
         pass
     return exit_status(exc)

@@ -20,9 +20,8 @@ import argparse
 import glob
 import json
 import os
-import sys
 
-from ._common import check_not_input, count, json_value, write_error
+from ._common import check_not_input, count, json_value, say, write_error
 from ._trace import named_arg
 
 __all__ = ["add_lab_options", "run_lab", "refuse_lab_options", "RIG_OVERRIDES", "expand_files"]
@@ -220,8 +219,8 @@ def run_lab(args, stdout):
         if getattr(args, opt) is not None and not args.json:
             print(f"{what} written to {getattr(args, opt)}", file=stdout)
     if batch.failed:
-        print(f"viscoimpact: {len(batch.failed)} of {len(files)} recordings failed (see their "
-              f"rows); exit status 1", file=sys.stderr)
+        say(f"viscoimpact: {len(batch.failed)} of {len(files)} recordings failed (see their "
+            f"rows); exit status 1")
         return 1
     return 0
 

@@ -7,9 +7,8 @@ when it is a terminal.
 from __future__ import annotations
 
 import argparse
-import sys
 
-from ._common import PROG, MissingDependency, add_verbose, write_error
+from ._common import PROG, MissingDependency, add_verbose, say, write_error
 
 __all__ = ["add_parser", "run"]
 
@@ -82,7 +81,7 @@ def run(args, stdout):
         raise ValueError("--out" + msg[len("out_dir"):] if msg.startswith("out_dir") else msg) \
             from None
     n_csv = sum(len(f["csv"]) for f in res.figures) + 1
-    print(f"{PROG} reproduce: {len(res.figures)} figures, {n_csv} CSV files and the errata "
-          f"table in {res.seconds:.1f} s; open the report in a browser:", file=sys.stderr)
+    say(f"{PROG} reproduce: {len(res.figures)} figures, {n_csv} CSV files and the errata "
+        f"table in {res.seconds:.1f} s; open the report in a browser:")
     print(Path(args.out) / "index.html", file=stdout)
     return 0

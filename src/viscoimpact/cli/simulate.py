@@ -21,7 +21,6 @@ import argparse
 import json
 import math
 import os
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +29,7 @@ from ..impact import STANDARD_GRAVITY, impact
 from ..models.linear import KelvinVoigt, Maxwell, Prony, StandardSolid
 from .._files import PendingOutputs
 from ._common import (PROG, MissingDependency, add_verbose, arg, json_value, num, output_file,
-                      write_error)
+                      say, write_error)
 
 __all__ = ["MODELS", "EXAMPLE_IMPACT", "add_parser", "add_impact_options", "run"]
 
@@ -508,7 +507,7 @@ def run(args, stdout):
         else:
             text = _table(res, inputs, g_note, args.spec)
     for line in done:
-        print(line, file=sys.stderr)
+        say(line)
     print(text, file=stdout)
     return 0
 
