@@ -398,9 +398,10 @@ def fit16_options(r, opts, rig):
             if r.random() < 0.5:
                 opts.append(["--seed", "1"])
     if ["--interval", "mcmc"] in opts and not any(o[0] == "--steps" for o in opts):
-        # never the default 600 steps: an MCMC that --timeout stops prints emcee's
-        # traceback (identify/intervals.py raises _FitStopped in log_prob; reported,
-        # seed 20261214 of this entry); until it is fixed the entry keeps it short
+        # never the default 600 steps, for the cost: such a fit runs into the
+        # --timeout of 20 s.  (The stop by --timeout printed emcee's traceback,
+        # seed 20261214 of this entry; fixed in f0559b1, tested by
+        # tests/identify/test_intervals_mcmc.py::test_mcmc_out_of_time_prints_no_traceback)
         opts.append(["--steps", "20"])
     return opts
 
