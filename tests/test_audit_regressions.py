@@ -670,28 +670,31 @@ def test_every_derived_quantity_out_of_range_is_named(call, match):
 # fuzz/fuzz_library.py, seed 145 (inputs 59832, 43295, 25412): warnings that
 # escaped for valid input
 def test_energy_of_a_dashpot_below_the_double_range_warns_never():
-    # b = 5e-324 (kv) or m = 1e100 (prony): the slowest rate underflowed to 0 and
-    # 45/rate was 'divide by zero'; the limit is the balance of the other terms
+    # m = 1e100 (prony): the slowest rate underflowed to 0 and 45/rate was
+    # 'divide by zero'; the limit is the balance of the other terms
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        for r in (vi.impact(vi.KelvinVoigt(52895.47767486922, 5e-324), 7.784908890560075, 1e-8,
-                            g=9.80665),
-                  vi.impact(vi.Prony(2936.054492702773, [891.4572550903173] * 2,
-                                     [0.004654798933469893, 0.0017328935657124848], b=0.0),
-                            1e100, 1.1473358793199497e-114, g=9.80665)):
-            assert not bool(r.rebound)
-            e = r.energy
-            assert float(e.residual) == 0.0
-            assert 0.0 < float(e.dissipated) < math.inf
-    # the elastic layer's energy balance with that dashpot: all of E0 + W_g - U
-    kv = vi.impact(vi.KelvinVoigt(52895.47767486922, 5e-324), 7.784908890560075, 1e-8, g=9.80665)
-    x_s = 7.784908890560075 * 9.80665 / 52895.47767486922       # static deflection
-    e = kv.energy
-    mg = 7.784908890560075 * 9.80665
-    assert float(e.gravity_work) == pytest.approx(mg * x_s, rel=1e-12)
-    # at rest at x_s: stored k x_s^2/2 = m g x_s/2, the rest dissipated
-    assert float(e.dissipated) == pytest.approx(0.5 * 7.784908890560075 * 1e-16 + 0.5 * mg * x_s,
-                                                rel=1e-12)
+        r = vi.impact(vi.Prony(2936.054492702773, [891.4572550903173] * 2,
+                               [0.004654798933469893, 0.0017328935657124848], b=0.0),
+                      1e100, 1.1473358793199497e-114, g=9.80665)
+        assert not bool(r.rebound)
+        e = r.energy
+        assert float(e.residual) == 0.0
+        assert 0.0 < float(e.dissipated) < math.inf
+        # b = 5e-324 on a Kelvin-Voigt layer: the same underflow of the slowest
+        # rate, for "no rebound" as this test had it -- wrongly: the layer is
+        # elastic to 1e-300, and the penetration returns to -(v0/w)^2/(2 c) =
+        # -5e-18 m after one period (below the round-off tolerance of the search
+        # on c = 1.4e-3 m), so the impactor leaves with e = 1 (solvers.touch).
+        m, k, v0, g = 7.784908890560075, 52895.47767486922, 1e-8, 9.80665
+        kv = vi.impact(vi.KelvinVoigt(k, 5e-324), m, v0, g=g)
+        e = kv.energy
+    w, c = math.sqrt(k / m), m * g / k
+    phi = math.atan2(v0 / w, c)
+    assert bool(kv.rebound) and float(kv.restitution) == pytest.approx(1.0, abs=1e-12)
+    assert float(kv.duration) == pytest.approx((2 * math.pi - 2 * phi) / w, rel=1e-14)
+    assert float(e.dissipated) < 1e-300
+    assert float(e.kinetic_at_separation) == pytest.approx(0.5 * m * v0 * v0, rel=1e-6)
 
 
 def test_relaxation_stiffness_of_a_tiny_relaxation_time_warns_never():
@@ -1025,3 +1028,124 @@ def test_light_pair_decay_rate_against_40_digits():
     assert out[0, 0].real == pytest.approx(float(true.real), rel=1e-12)
     assert out[0, 0].imag == pytest.approx(float(true.imag), rel=1e-15)
     assert out[0, 1] == np.conj(out[0, 0]) and out[0, 2] == -1.0
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+def test_drop_test_with_a_branch_far_faster_than_the_contact(numpy_path, monkeypatch):
+    """fuzz_library seed 157, input 69330: a standard solid whose branch
+    relaxes 1e92 times faster than the contact (tau = 3.2e-96 s).  From the
+    second bounce on (a disturbed layer) the branch force's partial fractions
+    gave 1.6e60 N for ~1e-91 N, then the surface ran away: "the impactor did
+    not meet the layer again" (RuntimeError), and max_force 1.6e141 N before
+    that.  The branch is its dashpot k tau (1.7e-90 N s/m): the layer is
+    elastic to round-off, x = c (1 - cos wt) + (v0/w) sin wt under gravity,
+    c = m g/kinf: every bounce lasts (2 pi - 2 phi)/w, phi = atan2(v0/w, c),
+    peaks at kinf (c + hypot(c, v0/w)), rebounds with e = 1 and flies 2 v0/g."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    k0, kinf, tau = 543578.6326827785, 153088.11190299285, 3.1829734721343534e-96
+    m, h0, g = 0.08131643009338606, 0.001526669905328551, 9.80665
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = vi.drop_test(vi.StandardSolid(k0, kinf, tau), m, h0=h0, g=g, max_bounces=4,
+                           min_velocity=0.07915788109190172)
+    v0 = math.sqrt(2 * g * h0)
+    w, c = math.sqrt(kinf / m), m * g / kinf
+    phi = math.atan2(v0 / w, c)
+    assert res.outcome == "max_bounces" and len(res.bounces) == 4
+    for bo in res.bounces:
+        assert bo.restitution == pytest.approx(1.0, abs=1e-12)
+        assert bo.duration == pytest.approx((2 * math.pi - 2 * phi) / w, rel=1e-12)
+        assert bo.max_force == pytest.approx(kinf * (c + math.hypot(c, v0 / w)), rel=1e-12)
+        assert bo.flight_time == pytest.approx(2 * v0 / g, rel=1e-11)
+
+
+def test_restitution_variants_of_an_impact_beyond_the_double_range_warn_never():
+    """fuzz_library seed 157, input 83228: g = 1.8e308 on a Kelvin-Voigt layer
+    (no rebound): restitution_impulse and restitution_energy evaluated the
+    separation state of every case, whose derivative overflowed ("overflow
+    encountered in subtract" escaped).  Without rebound they are 0."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.KelvinVoigt(17739.144515541022, 2.0697097466002594),
+                      0.027602102734357, 0.013020515400099115, g=1.7976931348623157e308)
+        assert not bool(r.rebound)
+        assert float(r.restitution_impulse) == 0.0 and float(r.restitution_energy) == 0.0
+
+
+def _kv_touch_reference(b, sep):
+    """40-digit end of contact and restitution of KelvinVoigt(1, b), m = 1 kg,
+    v0 = 1e-9 m/s, g = 1 m/s^2 from its closed-form history
+    x = c (1 - exp(-a t) (cos wt + (a/w) sin wt)) + (v0/w) exp(-a t) sin wt,
+    c = m g/k (the ``force`` target F = k x + b x'); None without a crossing."""
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(40):
+        K, B, V = mp.mpf(1), mp.mpf(b), mp.mpf("1e-9")
+        a = B / 2
+        w = mp.sqrt(K - a * a)
+
+        def x(t):
+            return 1 - mp.e ** (-a * t) * (mp.cos(w * t) + a / w * mp.sin(w * t)) + \
+                V / w * mp.e ** (-a * t) * mp.sin(w * t)
+
+        def f(t):
+            return x(t) if sep == "overlap" else K * x(t) + B * mp.diff(x, t)
+        tmin = mp.findroot(lambda t: mp.diff(f, t), 2 * mp.pi / w)
+        if f(tmin) >= 0:
+            return None
+        tc = mp.findroot(f, (tmin - mp.mpf("1e-8"), tmin), solver="anderson")
+        return float(tc), float(-mp.diff(x, tc) / V)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("sep", ["overlap", "force"])
+@pytest.mark.parametrize("b", [4.8e-20, 2.1e-19])
+def test_a_rebound_decided_below_the_round_off_of_the_history(b, sep, numpy_path, monkeypatch):
+    """v0 = 1e-9 m/s on a layer loaded by m g = 1 N with k = 1 N/m: the
+    penetration returns after one period to -(v0 w/g)^2/2 c ~ -5e-19 m on
+    c = 1 m, below the round-off of the history (c and the amplitude cancel).
+    The search saw a touch: with the force convention it hung at its grid
+    bound, with the overlap convention it proved "no rebound" within its
+    round-off tolerance -- a wrong answer: with b = 4.8e-20 N s/m (30 % of the
+    impact energy dissipated in the period) the impactor leaves with
+    e = 0.8357.  The energy balance (solvers.touch) decides it; with b =
+    2.1e-19 the damping wins and there is no rebound.  Against 40 digits."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.KelvinVoigt(1.0, b), 1.0, 1e-9, g=1.0, separation=sep)
+    ref = _kv_touch_reference(b, sep)
+    if ref is None:
+        assert not bool(r.rebound) and float(r.restitution) == 0.0
+    else:
+        assert float(r.duration) == pytest.approx(ref[0], rel=1e-14)
+        assert float(r.restitution) == pytest.approx(ref[1], rel=1e-12)
+    assert float(r.max_displacement) == pytest.approx(2.0, rel=1e-12)
+    assert float(r.time_of_max_displacement) == pytest.approx(math.pi, rel=1e-9)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("sep", ["force", "overlap"])
+def test_far_rates_rebound_below_round_off(sep, numpy_path, monkeypatch):
+    """fuzz_library seed 157, input 16875 (force: the grid-point RuntimeError
+    after > 60 CPU-s; overlap: "no rebound").  The branches relax 1e44 times
+    faster than the contact (a dashpot of 7e-29 N s/m): the layer is the
+    spring kinf, x = c (1 - cos wt) + (v0/w) sin wt, which returns to
+    -(v0/w)^2/(2c) = -1.7 m on c = 6.4e23 m after (2 pi - 2 phi)/w,
+    phi = atan2(v0/w, c), with e = 1."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    kinf, k = 515.1567148575956, [151.61686415006162] * 2
+    tau = [2.2080900904116776e-31, 2.4288990994528455e-31]
+    m, g, v0 = 2.4190108141340226e+28, 0.013596947486825673, 0.21451297054295554
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau), m, v0, g=g, separation=sep)
+    w, c = math.sqrt(kinf / m), m * g / kinf
+    phi = math.atan2(v0 / w, c)
+    assert float(r.duration) == pytest.approx((2 * math.pi - 2 * phi) / w, rel=1e-14)
+    assert float(r.restitution) == pytest.approx(1.0, abs=1e-12)
+    assert float(r.max_displacement) == pytest.approx(c + math.hypot(c, v0 / w), rel=1e-12)
+    assert float(r.time_of_max_displacement) == pytest.approx((math.pi - phi) / w, rel=1e-12)
+    assert float(r.max_force) == pytest.approx(kinf * (c + math.hypot(c, v0 / w)), rel=1e-12)

@@ -286,6 +286,15 @@ def _drop_test(model, m, h0, g, max_bounces, min_velocity, checked=False, si=Non
     # force, which is then all round-off (k = 1e-308: the surface ran away)
     keep = k > 1e-16 * (kinf + k.sum())
     k, tau = k[keep], tau[keep]
+    # a branch relaxing > 1e16 times faster than the contact is its dashpot
+    # k_i tau_i to round-off (F_i = k_i tau_i v); kept as a branch, the partial
+    # fractions of a contact from a disturbed layer (rates 1e95 beside 1e3 /s)
+    # gave it F_i = 1.6e60 N for ~1e-91 and a max_force of 1.6e141 N
+    # (fuzz_library seed 157, input 69330)
+    fast = tau * np.sqrt((kinf + k.sum()) / m) < 1e-16
+    if fast.any():
+        b += float(np.sum(k[fast] * tau[fast]))
+        k, tau = k[~fast], tau[~fast]
     n = len(k)
     v = float(derived("v0 = sqrt(2 g h0)", "m/s", lambda: np.sqrt(2.0 * g) * np.sqrt(h0),
                       h0=h0, g=g))

@@ -6,27 +6,26 @@ without gravity the characteristics come from the closed forms of
 every other case (the standard solid, Prony series, gravity, the overlap
 convention) from the exact exponential-sum solution of
 :mod:`viscoimpact.solvers.linear` with the event search of
-:mod:`viscoimpact.solvers.events`.
-The tests hold both paths against each other and against a high-accuracy
-numerical integration.
+:mod:`viscoimpact.solvers.events` (and :mod:`viscoimpact.solvers.touch`).  The tests
+hold both paths against each other and against a high-accuracy numerical integration.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-import math
-
 from .formulas import kelvin_voigt, maxwell
 from ._validate import RATE_RANGE, as_param  # noqa: F401  (RATE_RANGE re-exported)
-from ._validate import check_finite_result, derived, time_scales_in_bounds, time_scales_ok
-from ._validate import check_time_scales as _check_time_scales
+from ._validate import (check_finite_result, check_time_scales as _check_time_scales, derived,
+                        time_scales_in_bounds, time_scales_ok)
 from .solvers.closed import fused_into, kelvin_voigt_scalar, maxwell_scalar
 from .solvers.events import find_events
+from .solvers.touch import kernel_may_miss as may_miss, resolve_touches
 from .solvers.linear import _NEGLIGIBLE, flat_cases, linear_solution, needs_numpy
 from .solvers._kernel_linear import characteristics_kernel
 from . import _accel
@@ -194,12 +193,13 @@ class ImpactResult(ImpactDisplay):
         fin = np.isfinite(tc)
         tcf = np.where(fin, tc, 0.0)
         sol = self._sol()
-        if hasattr(sol, "history"):
-            xc = sol.history(tcf[:, None], "x")[:, 0]
-            vc = sol.history(tcf[:, None], "v")[:, 0]
-        else:
-            xc = sol.x(tcf)
-            vc = sol.x.derivative()(tcf)
+        # (g = 1.8e308: out of range, inf/nan here, named by the caller's check)
+        with np.errstate(over="ignore", invalid="ignore"):
+            if hasattr(sol, "history"):
+                xc = sol.history(tcf[:, None], "x")[:, 0]
+                vc = sol.history(tcf[:, None], "v")[:, 0]
+            else:
+                xc, vc = sol.x(tcf), sol.x.derivative()(tcf)
         return fin, xc, vc
 
     def _restitution_with_gravity(self, formula):
@@ -521,7 +521,7 @@ def _lean_compiled(kinf, b, k, tau, m, v0, g, separation):
                            np.array([k], dtype=float).reshape(1, n),
                            np.array([tau], dtype=float).reshape(1, n), np.array([m]),
                            np.array([v0]), np.array([g]), res, status)
-    if status[0]:
+    if status[0] or may_miss(np.array([kinf]), np.array([k], float).reshape(1, n), m, g, res)[0]:
         return None
     return tuple(res[0].tolist())
 
@@ -875,13 +875,12 @@ def _compiled_characteristics(blk, separation, out, sl):
                            c(vv, dtype=float), c(gg, dtype=float), res, status)
     for j, key in enumerate(CHARACTERISTICS):
         out[key][sl] = res[:, j]
-    return np.flatnonzero(status)
+    return np.flatnonzero(status.astype(bool) | may_miss(kinf, k, mm, gg, res))
 
 
 def characteristics_of(sol, separation="force"):
     """The six characteristics of a :class:`~viscoimpact.solvers.linear.LinearImpactSolution`."""
-    x = sol.x
-    v = x.derivative()
+    x, v = sol.x, sol.x.derivative()
     F = sol.force()
     dF = F.derivative()
     ddF = dF.derivative()
@@ -889,12 +888,13 @@ def characteristics_of(sol, separation="force"):
         target, dtarget = F, dF
     else:
         target, dtarget = x, v
-    ev = find_events(target, dtarget, x, v, F, dF, ddF)
-    tc = ev["t_c"]
-    e = np.zeros(sol.N)
+    hist = (target, dtarget, x, v, F, dF, ddF)
+    ev = resolve_touches(sol, find_events(*hist, touch_ok=True), separation, hist)
+    tc, e = ev["t_c"], np.zeros(sol.N)
     idx = np.nonzero(np.isfinite(tc))[0]
     with np.errstate(divide="ignore", over="ignore"):   # v0 0 in units: inf, named by the caller
         e[idx] = -v.take(idx)(tc[idx]) / sol.v0[idx] + 0.0  # no negative zero
+        e = np.where(np.isnan(ev["v_c"]), e, -ev["v_c"] / sol.v0)   # (solvers.touch)
     return dict(duration=tc, restitution=e, max_displacement=ev["x_m"],
                 time_of_max_displacement=ev["t_m"], max_force=ev["F_M"],
                 time_of_max_force=ev["t_M"])

@@ -35,6 +35,11 @@ _EPS64 = 64 * np.finfo(float).eps
 #: polished, so the ratio only needs to resolve, not to be accurate
 _GROWTH = 0.25
 _MAX_POINTS = 400_000
+#: grid points after a round-off touch of the target (a local minimum within
+#: round-off of zero) beyond which a case that has neither crossed nor proven
+#: that it never will is returned as stuck at that touch (``touch``), for the
+#: caller to decide by the energy balance (``impact.characteristics_of``)
+_AFTER_TOUCH = 8192
 
 
 def polish_root(f, df, ta, tb, rtol=2e-15, maxiter=100):
@@ -93,13 +98,14 @@ def _sign_change_down(y0, y1):
     return (y0 > 0) & (y1 < 0)
 
 
-def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
+def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None, touch_ok=False):
     """Contact end, maxima of ``x`` and ``F`` (all ExpSums over N cases).
 
     ``v``, ``dF``, ``ddF`` are the derivatives of ``x`` and ``F`` (common
     exponents); ``target`` is ``F`` (with ``dtarget`` ``dF``) or ``x`` (with
     ``v``).  Returns a dict of arrays: ``t_c``, ``x_m``, ``t_m``, ``F_M``,
-    ``t_M``.
+    ``t_M``; with ``touch_ok`` also ``touch`` (:func:`_find_events_numpy`:
+    cases stuck at a round-off touch, for :mod:`.touch` to decide).
 
     With numba (:mod:`viscoimpact._accel`) the search runs case by case in
     the compiled port :mod:`._kernel_events` of this function; the cases it
@@ -109,8 +115,10 @@ def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
     if t_start is None and x.n and _accel.enabled(x.n):
         sep = 1 if (target is F and dtarget is dF) else 0 if (target is x and dtarget is v) else -1
         if sep >= 0 and _same_exponents(x, F):
-            return _find_events_kernel(bool(sep), target, dtarget, x, v, F, dF, ddF)
-    return _find_events_numpy(target, dtarget, x, v, F, dF, ddF, t_start=t_start)
+            return _find_events_kernel(bool(sep), target, dtarget, x, v, F, dF, ddF,
+                                       touch_ok=touch_ok)
+    return _find_events_numpy(target, dtarget, x, v, F, dF, ddF, t_start=t_start,
+                              touch_ok=touch_ok)
 
 
 def _same_exponents(x, F):
@@ -118,7 +126,7 @@ def _same_exponents(x, F):
                for a, b in ((x.mu, F.mu), (x.beta, F.beta), (x.w2, F.w2)))
 
 
-def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF):
+def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF, touch_ok=False):
     from ._kernel_events import events_kernel
     N = x.n
 
@@ -129,17 +137,32 @@ def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF):
     events_kernel(sep_force, c(x.mu), c(x.beta), c(x.w2), c(x.c0), c(x.c1), c(x.a), c(x.P),
                   c(x.Q), c(F.c0), c(F.c1), c(F.a), c(F.P), c(F.Q), res, status)
     out = dict(t_c=res[:, 0], x_m=res[:, 1], t_m=res[:, 2], F_M=res[:, 3], t_M=res[:, 4])
+    out["touch"] = np.full(N, np.nan)
     back = np.nonzero(status)[0]
     if back.size:
-        sub = _find_events_numpy(*(h.take(back) for h in (target, dtarget, x, v, F, dF, ddF)))
+        sub = _find_events_numpy(*(h.take(back) for h in (target, dtarget, x, v, F, dF, ddF)),
+                                 touch_ok=touch_ok)
         for key in out:
             out[key][back] = sub[key]
     return out
 
 
-def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
-    """:func:`find_events` in numpy, vectorised over cases (the reference)."""
+def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end=None,
+                       touch_ok=False):
+    """:func:`find_events` in numpy, vectorised over cases (the reference).
+
+    Besides the events, ``touch``: with ``touch_ok``, the time of the first
+    round-off touch of the target (a local minimum within round-off of zero)
+    of each case that then did not cross: it either proved that no crossing
+    follows (``t_c = inf``) or is *stuck*, neither crossed nor proved within
+    ``_AFTER_TOUCH`` grid points (``t_c = nan``); nan elsewhere.  Without
+    ``touch_ok`` a stuck case is searched on to its proof or the grid bound.  ``t_end`` (N,):
+    the contact ends there (the end found by the caller for such a case;
+    nan: searched), so that the maxima are those before it."""
     N = x.n
+    t_touch = np.full(N, np.nan)
+    touch_pts = np.zeros(N, dtype=np.int64)
+    t_end = np.full(N, np.nan) if t_end is None else np.asarray(t_end, float)
     a_ = v.derivative()
     scale = np.maximum.reduce([s.fastest_rate() for s in (x, F)])
     scale = np.where(scale > 0, scale, 1.0)
@@ -217,6 +240,10 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
         # local minima of the target with both ends positive
         locmin = ((DY[:, :-1] < 0) & (DY[:, 1:] >= 0) & (Y[:, :-1] > 0) & (Y[:, 1:] > 0)
                   & ~pm[:, None])
+        # a contact end given by the caller (t_end) is a crossing at that time
+        te_a = t_end[act]
+        ends = np.isfinite(te_a)[:, None] & (T[:, 1:] >= te_a[:, None]) & ~pm[:, None]
+        down = down | ends
         first_down = np.where(down.any(axis=1), np.argmax(down, axis=1), _CHUNK + 1)
         # only minima before the first plain crossing matter
         lm_r, lm_c = np.nonzero(locmin & (np.arange(_CHUNK)[None, :] < first_down[:, None]))
@@ -234,6 +261,14 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
                                T[lm_r, lm_c], T[lm_r, lm_c + 1])
             ymin = _ev1(tg, lm_r, tmin)
             hit = ymin < -tolg[lm_r, lm_c]
+            # the first touch within round-off of zero of each case (not a crossing)
+            tch = ~hit & (ymin <= tolg[lm_r, lm_c]) & np.isnan(te_a[lm_r])
+            for r_, tm_ in zip(lm_r[tch][::-1], tmin[tch][::-1]):
+                gi_ = act[r_]
+                if np.isnan(t_touch[gi_]) or tm_ < t_touch[gi_]:
+                    if np.isnan(t_touch[gi_]):
+                        touch_pts[gi_] = npts[gi_]
+                    t_touch[gi_] = tm_
             # earliest hit per row that precedes the row's plain crossing
             for r_, c_, tm_ in sorted(zip(lm_r[hit], lm_c[hit], tmin[hit]), key=lambda z: z[1],
                                       reverse=True):
@@ -246,6 +281,8 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
         tc_rows = np.full(act.size, np.inf)
         if rows.size:
             tc = polish_root(_fdf(tg, dtg, rows), None, cross_ta[rows], cross_tb[rows])
+            given = np.isfinite(te_a[rows])
+            tc[given] = te_a[rows[given]]
             tc_rows[rows] = tc
         # --- maxima candidates before the crossing ----------------------------
         col = np.arange(_CHUNK)[None, :]
@@ -321,7 +358,8 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
         still = np.nonzero(active)[0]
         if still.size:
             tl = t_prev[still]
-            never = target.take(still).asymptote_sign_time(tl) & ~phase_max[still]
+            never = (target.take(still).asymptote_sign_time(tl) & ~phase_max[still]
+                     & np.isnan(t_end[still]))
             if never.any():
                 t_c[still[never]] = np.inf
                 phase_max[still[never]] = True
@@ -330,6 +368,11 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
                 ii = still[pmx]
                 done = _maxima_settled(x.take(ii), F.take(ii), tl[pmx], x_m, t_m, F_M, t_M, ii)
                 active[ii[done]] = False
+            # stuck at a round-off touch: returned for the caller to decide
+            stuck = (touch_ok & np.isfinite(t_touch[still]) & active[still] & ~phase_max[still]
+                     & (npts[still] - touch_pts[still] > _AFTER_TOUCH))
+            if stuck.any():
+                active[still[stuck]] = False
             over = npts[still] > _MAX_POINTS
             if over.any() and active[still[over]].any():
                 bad = still[over & active[still]]
@@ -337,7 +380,8 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None):
                     f"could not find the end of contact for {bad.size} case(s) within "
                     f"{_MAX_POINTS} grid points (e.g. case {int(bad[0])}, t = {t_prev[bad[0]]:.6g} s); "
                     "the parameters are probably outside the supported range")
-    return dict(t_c=t_c, x_m=x_m, t_m=t_m, F_M=F_M, t_M=t_M)
+    t_touch[np.isfinite(t_c) | (not touch_ok)] = np.nan   # (kept: stuck, or t_c = inf)
+    return dict(t_c=t_c, x_m=x_m, t_m=t_m, F_M=F_M, t_M=t_M, touch=t_touch)
 
 
 def _fdf(f, df, rows):
