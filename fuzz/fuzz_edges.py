@@ -582,9 +582,14 @@ def check_interrupted(kind, code, sigs, out, err, folder, outs, refs, early):
                 return (f"killed by signal {killer} (or KeyboardInterrupt) although the "
                         f"command had its handlers (exit {code!r})")
         elif not (said and len(sigs) > 1):
-            finished = out.endswith("\n") and all(
+            # finished: its result printed (a sweep prints none: its seven
+            # outputs complete; seed 158002, input 11308, a SIGTERM after the
+            # sweep had returned and its block had restored the handlers)
+            finished = (out.endswith("\n") or kind == "sweep") and all(
                 os.path.exists(os.path.join(folder, o)) and not _complete(
-                    os.path.join(folder, o), how, refs) for o, how in outs.items())
+                    os.path.join(folder, o), how, refs)
+                and (how[0] != "sweep" or len(os.listdir(os.path.join(folder, o))) == 7)
+                for o, how in outs.items())
             if not finished:
                 return f"stopped by signal {killer} part way: {err[-200:]!r}"
     elif code not in (0, *(128 + s for s in sigs)):

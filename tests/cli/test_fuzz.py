@@ -269,3 +269,28 @@ def test_the_fit_entry_draws_every_option_of_issue_16():
             o[0] == "--steps" for o in opts)
     assert set(lab.FIT16_OPTIONS) | set(lab.RIG_OPTIONS) <= seen
     assert mcmc_without_steps == 0
+
+
+def test_a_sweep_killed_after_it_finished_is_not_a_problem(tmp_path):
+    """signals, seed 158002, input 11308: a SIGTERM after sweep(out=DIR) had
+    returned and its interrupts() block had restored the default action killed
+    the child (allowed: the work is complete), but a sweep prints nothing, so
+    the harness, which took a printed result for the sign of a finished
+    command, reported "stopped by signal 15 part way".  Its seven complete
+    outputs are that sign; with fewer it is still a problem."""
+    import numpy as np
+    fuzz.entry("signals")
+    edges = sys.modules["fuzz_edges"]
+    out = tmp_path / "out"
+    out.mkdir()
+    names = [f"q{i}.npy" for i in range(7)]
+    for name in names:
+        np.save(out / name, np.zeros((edges.SWEEP[0], 1, edges.SWEEP[1])))
+    outs = {"out": ("sweep", None)}
+    killed = ("signal", int(signal.SIGTERM))
+    assert edges.check_interrupted("sweep", killed, [signal.SIGTERM, signal.SIGINT], "", "",
+                                   str(tmp_path), outs, {}, False) is None
+    for name in names[3:]:
+        (out / name).unlink()
+    assert edges.check_interrupted("sweep", killed, [signal.SIGTERM, signal.SIGINT], "", "",
+                                   str(tmp_path), outs, {}, False) is not None
