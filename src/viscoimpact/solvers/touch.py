@@ -61,10 +61,14 @@ def kernel_may_miss(kinf, k, m, g, res):
     kernel is a port of the search without this module's decision, so they
     are handed back to the numpy path.  A touch needs an oscillation about
     the static deflection whose amplitude equals it to round-off: x_m is then
-    twice the deflection, at least 2 m g/k0 (the stiffest the layer is)."""
+    twice the deflection, between 2 m g/k0 and 2 m g/kinf (the stiffest and
+    the softest the layer is), at a finite time (a creep has t_m = inf)."""
     with np.errstate(all="ignore"):
         k0 = kinf + np.sum(k, axis=1)
-        return np.isinf(res[:, 0]) & (g > 0) & (res[:, 2] >= 2.0 * m * g / k0 * (1.0 - 1e-9))
+        xm = res[:, 2]
+        return (np.isinf(res[:, 0]) & (g > 0) & (kinf > 0) & np.isfinite(res[:, 3])
+                & (xm >= 2.0 * m * g / k0 * (1.0 - 1e-9))
+                & (xm <= 2.0 * m * g / kinf * (1.0 + 1e-6)))
 
 
 def _rebound_ends(sol, idx, t_star, separation):
