@@ -1149,3 +1149,32 @@ def test_far_rates_rebound_below_round_off(sep, numpy_path, monkeypatch):
     assert float(r.max_displacement) == pytest.approx(c + math.hypot(c, v0 / w), rel=1e-12)
     assert float(r.time_of_max_displacement) == pytest.approx((math.pi - phi) / w, rel=1e-12)
     assert float(r.max_force) == pytest.approx(kinf * (c + math.hypot(c, v0 / w)), rel=1e-12)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+def test_penetration_starts_at_zero_despite_residues_1e33_apart(numpy_path, monkeypatch):
+    """fuzz_library seed 160, input 24228: branches relaxing 1e33 times faster
+    than the contact, and a dashpot that overdamps it (overlap, no gravity).
+    The two slow residues (+-1.07) cancel at t = 0 to 3e-14 instead of 0, the
+    penetration rises as v0 t below that, and the search took the first point
+    for a crossing: duration 8.8e57 s with restitution -1.  x(0) = x0 is now
+    enforced on the largest term (solvers.linear._initial_value).  The layer is
+    the overdamped Kelvin-Voigt (kinf, b + sum k_i tau_i): x = v0 (e^{r1 t} -
+    e^{r2 t})/(r1 - r2), which never returns to 0 (no rebound) and peaks at
+    t_m = ln(r2/r1)/(r1 - r2)."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    kinf, k = 99766.60869424122, [43018.04089058232] * 3
+    tau = [4.626523744811936e+40, 5.089176119293131e+40, 4.5644531314759e+40]
+    b, m, v0 = 1.795601285293696e+79, 5.093118013329171e+152, 0.010128760365245808
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau, b=b), m, v0, separation="overlap")
+    c = b + sum(ki * ti for ki, ti in zip(k, tau))
+    disc = math.sqrt((c / (2 * m)) ** 2 - kinf / m)
+    r1, r2 = -c / (2 * m) + disc, -c / (2 * m) - disc
+    tm = math.log(r2 / r1) / (r1 - r2)
+    assert not bool(r.rebound) and float(r.restitution) == 0.0
+    assert float(r.time_of_max_displacement) == pytest.approx(tm, rel=1e-9)
+    assert float(r.max_displacement) == pytest.approx(
+        v0 * (math.exp(r1 * tm) - math.exp(r2 * tm)) / (r1 - r2), rel=1e-9)
