@@ -1178,3 +1178,24 @@ def test_penetration_starts_at_zero_despite_residues_1e33_apart(numpy_path, monk
     assert float(r.time_of_max_displacement) == pytest.approx(tm, rel=1e-9)
     assert float(r.max_displacement) == pytest.approx(
         v0 * (math.exp(r1 * tm) - math.exp(r2 * tm)) / (r1 - r2), rel=1e-9)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+def test_creep_under_gravity_with_residues_1e40_apart(numpy_path, monkeypatch):
+    """fuzz_library seed 162, input 20721: the correction of x(0) above, applied
+    also to a mismatch above 0, left the early samples of this overdamped creep
+    exactly 0, and the search reported "the contact history underflows".  The
+    layer (branches 1e40 times faster than the contact, overdamped by its
+    dashpot) creeps onto its static deflection m g/kinf: no rebound, the
+    supremum m g/kinf approached as t -> inf."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    kinf, k = 7114.290212527246, [7624.79582632876] * 2
+    tau = [12366137410812.988, 13058009755489.834]
+    b, m, v0, g = 1.327528716281641e+58, 7.379312610781425e+110, 4.155272519336911, 9.80665
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau, b=b), m, v0, g=g, separation="overlap")
+    assert not bool(r.rebound) and float(r.restitution) == 0.0
+    assert float(r.max_displacement) == pytest.approx(m * g / kinf, rel=1e-12)
+    assert float(r.time_of_max_displacement) == math.inf

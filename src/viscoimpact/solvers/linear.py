@@ -398,15 +398,18 @@ def _pad_concat(parts, idxs, N):
 
 
 def _initial_value(x, x0):
-    """``x`` with x(0) = x0 to round-off: its largest term takes up the
-    mismatch of the residues.  Residues that cancel at t = 0 carry errors of
-    ~1e-14 of themselves (roots 1e33 apart); the penetration rises from 0 as
-    v0 t, and below that error it came out -3e-14 on residues of 1.07, which
-    the event search took for a crossing at its first point: restitution -1
-    (fuzz_library seed 160, input 24228)."""
+    """``x`` with x(0) = x0 to round-off where it came out below x0: its
+    largest term takes up the mismatch of the residues.  Residues that cancel
+    at t = 0 carry errors of ~1e-14 of themselves (roots 1e33 apart); the
+    penetration rises from 0 as v0 t, and below that error it came out -3e-14
+    on residues of 1.07, which the event search took for a crossing at its
+    first point: restitution -1 (fuzz_library seed 160, input 24228).  A
+    mismatch above x0 is left (it cannot make a crossing; corrected, the
+    early samples of a creep under gravity came out exactly 0 and the search
+    took the history for underflowed: seed 162, input 20721)."""
     with np.errstate(all="ignore"):
         d = np.asarray(x0, float) - x(np.zeros(x.n))
-    rows = np.flatnonzero(np.isfinite(d) & (d != 0))
+    rows = np.flatnonzero(np.isfinite(d) & (d > 0))
     if not rows.size:
         return x
     a, P = x.a.copy(), x.P.copy()
