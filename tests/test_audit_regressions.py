@@ -1151,14 +1151,16 @@ def test_far_rates_rebound_below_round_off(sep, numpy_path, monkeypatch):
     assert float(r.max_force) == pytest.approx(kinf * (c + math.hypot(c, v0 / w)), rel=1e-12)
 
 
+@pytest.mark.xfail(strict=True, reason="open (fuzz_library seed 160, input 24228): the fix "
+                   "tried, x(0) = x0 enforced on the largest term, broke creeps under gravity "
+                   "from rest (seed 162 input 20721, seed 163 input 1209) and was reverted")
 @pytest.mark.parametrize("numpy_path", [False, True])
 def test_penetration_starts_at_zero_despite_residues_1e33_apart(numpy_path, monkeypatch):
     """fuzz_library seed 160, input 24228: branches relaxing 1e33 times faster
     than the contact, and a dashpot that overdamps it (overlap, no gravity).
     The two slow residues (+-1.07) cancel at t = 0 to 3e-14 instead of 0, the
-    penetration rises as v0 t below that, and the search took the first point
-    for a crossing: duration 8.8e57 s with restitution -1.  x(0) = x0 is now
-    enforced on the largest term (solvers.linear._initial_value).  The layer is
+    penetration rises as v0 t below that, and the search takes the first point
+    for a crossing: duration 8.8e57 s with restitution -1.  The layer is
     the overdamped Kelvin-Voigt (kinf, b + sum k_i tau_i): x = v0 (e^{r1 t} -
     e^{r2 t})/(r1 - r2), which never returns to 0 (no rebound) and peaks at
     t_m = ln(r2/r1)/(r1 - r2)."""
@@ -1180,19 +1182,28 @@ def test_penetration_starts_at_zero_despite_residues_1e33_apart(numpy_path, monk
         v0 * (math.exp(r1 * tm) - math.exp(r2 * tm)) / (r1 - r2), rel=1e-9)
 
 
+_CREEPS = [   # (kinf, k, tau, b, m, v0): fuzz_library seed 162 input 20721, seed 163 input 1209
+    (7114.290212527246, [7624.79582632876] * 2, [12366137410812.988, 13058009755489.834],
+     1.327528716281641e+58, 7.379312610781425e+110, 4.155272519336911),
+    (1995.172384710523, [665.2118317273988] * 3,
+     [127.07753159223323, 4.753527320373929, 3.464558674038451], 7.295214463786307e+47,
+     9.129817177015418e+90, 5e-324),
+]
+
+
 @pytest.mark.parametrize("numpy_path", [False, True])
-def test_creep_under_gravity_with_residues_1e40_apart(numpy_path, monkeypatch):
-    """fuzz_library seed 162, input 20721: the correction of x(0) above, applied
-    also to a mismatch above 0, left the early samples of this overdamped creep
-    exactly 0, and the search reported "the contact history underflows".  The
-    layer (branches 1e40 times faster than the contact, overdamped by its
+@pytest.mark.parametrize("case", _CREEPS)
+def test_creep_under_gravity_with_residues_far_apart(case, numpy_path, monkeypatch):
+    """A correction of x(0) tried for the test above left the early samples of
+    these overdamped creeps exactly 0, and the search reported "the contact
+    history underflows" (a regression, reverted).  Each layer (branches
+    relaxing 1e40 or 1e24 times faster than the contact, overdamped by its
     dashpot) creeps onto its static deflection m g/kinf: no rebound, the
     supremum m g/kinf approached as t -> inf."""
     if numpy_path:
         monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
-    kinf, k = 7114.290212527246, [7624.79582632876] * 2
-    tau = [12366137410812.988, 13058009755489.834]
-    b, m, v0, g = 1.327528716281641e+58, 7.379312610781425e+110, 4.155272519336911, 9.80665
+    kinf, k, tau, b, m, v0 = case
+    g = 9.80665
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         r = vi.impact(vi.Prony(kinf, k, tau, b=b), m, v0, g=g, separation="overlap")

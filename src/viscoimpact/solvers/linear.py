@@ -397,34 +397,6 @@ def _pad_concat(parts, idxs, N):
     return out
 
 
-def _initial_value(x, x0):
-    """``x`` with x(0) = x0 to round-off where it came out below x0: its
-    largest term takes up the mismatch of the residues.  Residues that cancel
-    at t = 0 carry errors of ~1e-14 of themselves (roots 1e33 apart); the
-    penetration rises from 0 as v0 t, and below that error it came out -3e-14
-    on residues of 1.07, which the event search took for a crossing at its
-    first point: restitution -1 (fuzz_library seed 160, input 24228).  A
-    mismatch above x0 is left (it cannot make a crossing; corrected, the
-    early samples of a creep under gravity came out exactly 0 and the search
-    took the history for underflowed: seed 162, input 20721)."""
-    with np.errstate(all="ignore"):
-        d = np.asarray(x0, float) - x(np.zeros(x.n))
-    rows = np.flatnonzero(np.isfinite(d) & (d > 0))
-    if not rows.size:
-        return x
-    a, P = x.a.copy(), x.P.copy()
-    ja = np.argmax(np.abs(a[rows]), axis=1) if a.shape[1] else np.zeros(rows.size, int)
-    jp = np.argmax(np.abs(P[rows]), axis=1) if P.shape[1] else np.zeros(rows.size, int)
-    la = np.abs(a[rows, ja]) if a.shape[1] else np.zeros(rows.size)
-    lp = np.abs(P[rows, jp]) if P.shape[1] else np.zeros(rows.size)
-    # only a correction within the round-off of the term that takes it
-    use_a = (la >= lp) & (np.abs(d[rows]) <= 1e-10 * la)
-    use_p = ~(la >= lp) & (np.abs(d[rows]) <= 1e-10 * lp)
-    a[rows[use_a], ja[use_a]] += d[rows[use_a]]
-    P[rows[use_p], jp[use_p]] += d[rows[use_p]]
-    return ExpSum(x.c0, x.c1, x.mu, a, x.beta, x.w2, P, x.Q)
-
-
 def _add(a, b):
     """Sum of two ExpSums with the same exponents."""
     return ExpSum(a.c0 + b.c0, a.c1 + b.c1, a.mu, a.a + b.a, a.beta, a.w2, a.P + b.P,
@@ -466,7 +438,6 @@ class LinearImpactSolution:
                 [(np.ones(len(sl)), 1.0 / self.tau[sl, i]) for i in range(n)]))
         else:
             self.x = self._expsum(lambda sl: _Numerator(poly=self._x_numerator(sl)))
-        self.x = _initial_value(self.x, self.x0)
 
     def _make_classes(self):
         out = []
