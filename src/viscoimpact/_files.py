@@ -380,18 +380,32 @@ class _State:
     critical = 0          # nested critical() sections
     pending = None        # a signal received in a critical section
     raised = None         # the signal already raised (later ones are not)
+    resend = False        # ``raised`` was lost in a finaliser: it is sent again
     temporaries = set()   # files to remove if the outermost block fails
     hook = None           # the sys.unraisablehook the outermost block replaced
 
 
+def _in_hook(frame):
+    """Whether ``frame`` runs inside :func:`_unraisable` (an exception raised
+    there is printed by Python as 'Exception ignored in sys.unraisablehook')."""
+    code = _unraisable.__code__
+    while frame is not None:
+        if frame.f_code is code:
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _handler(signum, frame):
-    if _State.raised is not None:
+    if _State.raised is not None and not _State.resend:
         return                      # already stopping: the clean-up is not interrupted
     if _State.critical:
         if _State.pending is None:
             _State.pending = signum   # raised when the critical section ends
         return
-    _State.raised = signum
+    if _State.resend and _in_hook(frame):
+        return                      # the resending thread sends it once more
+    _State.raised, _State.resend = signum, False
     raise Interrupted(signum)
 
 
@@ -423,16 +437,27 @@ def _install():
     return saved
 
 
+_RESEND_LOCK = threading.Lock()
+
+
 def _resend(signum):
-    # from another thread, after the finaliser has returned: the handler then
-    # raises in the main thread's ordinary code (if it lands in a finaliser
-    # again, the hook sends it once more)
+    # from another thread, until the handler has raised it in the main thread's
+    # ordinary code (a signal landing in the hook itself is dropped by the
+    # handler; one landing in another finaliser brings the hook back) or the
+    # block has ended (its __exit__ raises it then)
     import time
     time.sleep(0.001)
-    try:
-        os.kill(os.getpid(), signum)
-    except OSError:
-        pass
+    for _ in range(2000):
+        # (under the lock: the block cannot restore the default action between
+        # the test and the signal, which would then kill the process)
+        with _RESEND_LOCK:
+            if not (_State.resend and _State.depth):
+                return
+            try:
+                os.kill(os.getpid(), signum)
+            except OSError:
+                return
+        time.sleep(0.005)
 
 
 def _unraisable(unraisable):
@@ -443,8 +468,13 @@ def _unraisable(unraisable):
     exc = unraisable.exc_value
     if (isinstance(exc, Interrupted) and _State.depth and _State.raised == exc.signum
             and _State.hook is not None):
-        _State.raised = None
-        threading.Thread(target=_resend, args=(exc.signum,), daemon=True).start()
+        # ``raised`` stays set, so that a signal that lands in this hook (the
+        # thread's start waits on a lock) is not raised here, where Python
+        # would print it as 'Exception ignored in sys.unraisablehook' (fuzz
+        # ``signals`` seed 154: 14 inputs)
+        if not _State.resend:
+            _State.resend = True
+            threading.Thread(target=_resend, args=(exc.signum,), daemon=True).start()
         return
     (_State.hook or sys.__unraisablehook__)(unraisable)
 
@@ -484,6 +514,7 @@ class interrupts:
     def __enter__(self):
         if _State.depth == 0:
             _State.pending = _State.raised = None
+            _State.resend = False
             _State.temporaries = set()
             _State.saved = _install()
             if _State.saved:
@@ -501,11 +532,15 @@ class interrupts:
                 for path in list(_State.temporaries):                # (and the signal caught)
                     _unlink(path)
             _State.temporaries = set()
+            with _RESEND_LOCK:
+                lost, _State.resend = _State.resend, False
             _restore(_State.saved)
             _State.saved = {}
             if _State.hook is not None:
                 sys.unraisablehook, _State.hook = _State.hook, None
             pending = _State.pending if _State.raised is None else None
+            if lost:                  # lost in a finaliser, not raised again yet
+                pending = _State.raised
             _State.pending = _State.raised = None
         finally:
             _State.critical -= 1
@@ -535,10 +570,10 @@ class critical:
 
     def __exit__(self, exc_type, exc, tb):
         _State.critical -= 1
-        if not _State.critical and _State.pending is not None and _State.raised is None \
-                and _State.depth:
+        if not _State.critical and _State.pending is not None and \
+                (_State.raised is None or _State.resend) and _State.depth:
             signum, _State.pending = _State.pending, None
-            _State.raised = signum
+            _State.raised, _State.resend = signum, False
             raise Interrupted(signum)
         return False
 
@@ -572,6 +607,7 @@ def _after_fork_in_child():
     _State.depth = _State.critical = 0
     _State.saved, _State.temporaries = {}, set()
     _State.pending = _State.raised = None
+    _State.resend = False
 
 
 if hasattr(os, "register_at_fork"):

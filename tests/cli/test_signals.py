@@ -196,6 +196,73 @@ def test_a_signal_that_lands_in_a_finaliser_is_not_lost(capfd):
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
+def test_a_signal_that_lands_in_the_resending_hook_is_not_printed(capfd, monkeypatch):
+    """The hook that sends a lost interrupt again starts a thread, whose start
+    waits on a lock: the resent signal (or a second one) landed there, the
+    handler raised inside the hook, and Python printed 'Exception ignored in
+    sys.unraisablehook' with a traceback (fuzz ``signals`` seed 154, 14
+    inputs).  Here a signal is sent inside the hook, before the thread starts:
+    it is not raised there, and the interrupt still reaches the code."""
+    import threading
+    import weakref
+
+    class A:
+        pass
+
+    start = threading.Thread.start
+
+    def start_after_a_signal(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+        sum(range(1000))                    # the handler runs here, in the hook
+        return start(self)
+    went_on = False
+    with pytest.raises(_files.Interrupted) as info:
+        with _files.interrupts():
+            a = A()
+
+            def cb(ref):
+                monkeypatch.setattr(threading.Thread, "start", start_after_a_signal)
+                os.kill(os.getpid(), signal.SIGTERM)
+                sum(range(1000))            # the handler runs here, in the callback
+            r = weakref.ref(a, cb)          # noqa: F841 - kept alive for its callback
+            del a
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:
+                sum(range(1000))
+            went_on = True
+    monkeypatch.undo()
+    assert not went_on
+    assert info.value.signum == signal.SIGTERM
+    err = capfd.readouterr().err
+    assert "Exception ignored" not in err and "Traceback" not in err
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_a_lost_signal_is_raised_when_its_block_ends_first(capfd, monkeypatch):
+    """A signal lost in a finaliser just before the block ends, before the
+    thread has sent it again: the end of the block raises it (after the
+    handlers are restored, as for one held by a critical section), never
+    the default action of a late resend."""
+    import weakref
+
+    class A:
+        pass
+
+    monkeypatch.setattr(_files, "_resend", lambda signum: None)   # never in time
+    with pytest.raises(_files.Interrupted) as info:
+        with _files.interrupts():
+            a = A()
+
+            def cb(ref):
+                os.kill(os.getpid(), signal.SIGHUP)
+                sum(range(1000))
+            r = weakref.ref(a, cb)          # noqa: F841
+            del a
+    assert info.value.signum == signal.SIGHUP
+    assert "Exception ignored" not in capfd.readouterr().err
+    assert signal.getsignal(signal.SIGHUP) == signal.SIG_DFL
+
+
 def test_a_handler_of_the_callers_is_kept():
     seen = []
     old = signal.signal(signal.SIGHUP, lambda s, f: seen.append(s))
