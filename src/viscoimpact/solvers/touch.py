@@ -142,9 +142,9 @@ def _rebound_ends(sol, idx, t_star, separation):
         disc = vs * vs - 2.0 * acc * (xs - xe)
         s1 = -(vs + np.sqrt(disc)) / acc             # the earlier meeting of the parabola
         om = np.sqrt(np.maximum(x.w2, 0.0)).max(axis=1) if x.w2.shape[1] else np.zeros(idx.size)
-        ok &= np.isfinite(s1) & (s1 < 0) & (-s1 * om <= DIP_MAX) & (ts + s1 > 0)
+        ok &= np.isfinite(s1) & (s1 < 0) & (-s1 * om <= DIP_MAX) & (ts + s1 > 0) & (e2 >= 0)
+        vout[ok] = -(np.sqrt(np.maximum(e2, 0.0)) * v0)[ok]
     out[ok] = (ts + s1)[ok]
-    vout[ok] = -(np.sqrt(e2) * v0)[ok]
     return out, vout
 
 
