@@ -164,23 +164,22 @@ def test_sigterm_raises_interrupted_inside_the_block_only():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-def test_a_signal_that_lands_in_a_finaliser_is_not_lost(capfd):
-    """A weak-reference callback (matplotlib's while a figure is torn down,
-    importlib's module lock during a lazy import) in which the handler raised:
-    Python printed "Exception ignored in ..." and dropped the interrupt, and the
-    command went on (fuzz ``signals`` entry, seed 152).  It is sent again."""
+def _interrupted_in_a_finaliser(before=None):
+    """Inside ``interrupts()``, SIGTERM sent from a weak-reference callback
+    (after ``before()``, if given), then 10 s of work: returns (whether the
+    work ran to its end, the Interrupted raised)."""
     import weakref
 
     class A:
         pass
-
-    hook = sys.unraisablehook
     went_on = False
     with pytest.raises(_files.Interrupted) as info:
         with _files.interrupts():
             a = A()
 
             def cb(ref):
+                if before is not None:
+                    before()
                 os.kill(os.getpid(), signal.SIGTERM)
                 sum(range(1000))            # the handler runs here, in the callback
             r = weakref.ref(a, cb)          # noqa: F841 - kept alive for its callback
@@ -189,8 +188,18 @@ def test_a_signal_that_lands_in_a_finaliser_is_not_lost(capfd):
             while time.monotonic() < deadline:
                 sum(range(1000))
             went_on = True
+    return went_on, info.value
+
+
+def test_a_signal_that_lands_in_a_finaliser_is_not_lost(capfd):
+    """A weak-reference callback (matplotlib's while a figure is torn down,
+    importlib's module lock during a lazy import) in which the handler raised:
+    Python printed "Exception ignored in ..." and dropped the interrupt, and the
+    command went on (fuzz ``signals`` entry, seed 152).  It is sent again."""
+    hook = sys.unraisablehook
+    went_on, exc = _interrupted_in_a_finaliser()
     assert not went_on
-    assert info.value.signum == signal.SIGTERM
+    assert exc.signum == signal.SIGTERM
     assert "Exception ignored" not in capfd.readouterr().err
     assert sys.unraisablehook is hook                          # restored
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
@@ -204,10 +213,6 @@ def test_a_signal_that_lands_in_the_resending_hook_is_not_printed(capfd, monkeyp
     inputs).  Here a signal is sent inside the hook, before the thread starts:
     it is not raised there, and the interrupt still reaches the code."""
     import threading
-    import weakref
-
-    class A:
-        pass
 
     start = threading.Thread.start
 
@@ -215,24 +220,11 @@ def test_a_signal_that_lands_in_the_resending_hook_is_not_printed(capfd, monkeyp
         os.kill(os.getpid(), signal.SIGTERM)
         sum(range(1000))                    # the handler runs here, in the hook
         return start(self)
-    went_on = False
-    with pytest.raises(_files.Interrupted) as info:
-        with _files.interrupts():
-            a = A()
-
-            def cb(ref):
-                monkeypatch.setattr(threading.Thread, "start", start_after_a_signal)
-                os.kill(os.getpid(), signal.SIGTERM)
-                sum(range(1000))            # the handler runs here, in the callback
-            r = weakref.ref(a, cb)          # noqa: F841 - kept alive for its callback
-            del a
-            deadline = time.monotonic() + 10.0
-            while time.monotonic() < deadline:
-                sum(range(1000))
-            went_on = True
+    went_on, exc = _interrupted_in_a_finaliser(
+        lambda: monkeypatch.setattr(threading.Thread, "start", start_after_a_signal))
     monkeypatch.undo()
     assert not went_on
-    assert info.value.signum == signal.SIGTERM
+    assert exc.signum == signal.SIGTERM
     err = capfd.readouterr().err
     assert "Exception ignored" not in err and "Traceback" not in err
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
