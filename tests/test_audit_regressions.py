@@ -1151,16 +1151,14 @@ def test_far_rates_rebound_below_round_off(sep, numpy_path, monkeypatch):
     assert float(r.max_force) == pytest.approx(kinf * (c + math.hypot(c, v0 / w)), rel=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="open (fuzz_library seed 160, input 24228): the fix "
-                   "tried, x(0) = x0 enforced on the largest term, broke creeps under gravity "
-                   "from rest (seed 162 input 20721, seed 163 input 1209) and was reverted")
 @pytest.mark.parametrize("numpy_path", [False, True])
 def test_penetration_starts_at_zero_despite_residues_1e33_apart(numpy_path, monkeypatch):
     """fuzz_library seed 160, input 24228: branches relaxing 1e33 times faster
     than the contact, and a dashpot that overdamps it (overlap, no gravity).
     The two slow residues (+-1.07) cancel at t = 0 to 3e-14 instead of 0, the
-    penetration rises as v0 t below that, and the search takes the first point
-    for a crossing: duration 8.8e57 s with restitution -1.  The layer is
+    penetration rises as v0 t below that, and the search took the first point
+    for a crossing: duration 8.8e57 s with restitution -1 (the tolerance of a
+    crossing is now widened to the round-off that t = 0 shows).  The layer is
     the overdamped Kelvin-Voigt (kinf, b + sum k_i tau_i): x = v0 (e^{r1 t} -
     e^{r2 t})/(r1 - r2), which never returns to 0 (no rebound) and peaks at
     t_m = ln(r2/r1)/(r1 - r2)."""

@@ -587,6 +587,19 @@ def received_signal():
     return _State.raised
 
 
+def signal_handled():
+    """The signal raised in the current :class:`interrupts` block is being
+    handled by ordinary code (the CLI prints its line): one that was lost in
+    a finaliser is not sent again, and one held back by a critical section is
+    dropped.  Without this, the resent signal landed in the critical section
+    of that line and was raised at its end: the line was printed twice (fuzz
+    ``signals`` seed 164, input 13641 of shard 1)."""
+    with _RESEND_LOCK:
+        if _State.depth and _State.raised is not None:
+            _State.resend = False
+            _State.pending = None
+
+
 def track_temporary(path):
     """Record the temporary file ``path``: it is removed if the outermost
     :class:`interrupts` block ends with an exception (no-op outside one)."""

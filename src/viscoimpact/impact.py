@@ -24,7 +24,7 @@ from ._validate import RATE_RANGE, as_param  # noqa: F401  (RATE_RANGE re-export
 from ._validate import (check_finite_result, check_time_scales as _check_time_scales, derived,
                         time_scales_in_bounds, time_scales_ok)
 from .solvers.closed import fused_into, kelvin_voigt_scalar, maxwell_scalar
-from .solvers.events import find_events
+from .solvers.events import find_events, start_error
 from .solvers.touch import kernel_may_miss as may_miss, resolve_touches
 from .solvers.linear import _NEGLIGIBLE, flat_cases, linear_solution, needs_numpy
 from .solvers._kernel_linear import characteristics_kernel
@@ -353,9 +353,7 @@ def _time_scales_in_bounds(model, m, g):
     return time_scales_in_bounds(model, m, g, (KelvinVoigt, Maxwell, StandardSolid, Prony))
 
 
-# ---------------------------------------------------------------------------
-# the scalar call: one case of plain numbers (issue 17)
-# ---------------------------------------------------------------------------
+# --- the scalar call: one case of plain numbers (issue 17) ----------------
 _F64 = np.float64
 _INF = math.inf
 _TRUE, _FALSE = np.True_, np.False_
@@ -889,7 +887,8 @@ def characteristics_of(sol, separation="force"):
     else:
         target, dtarget = x, v
     hist = (target, dtarget, x, v, F, dF, ddF)
-    ev = resolve_touches(sol, find_events(*hist, touch_ok=True), separation, hist)
+    err = start_error(x, v, getattr(sol, "x0", np.zeros(sol.N)), sol.v0)
+    ev = resolve_touches(sol, find_events(*hist, touch_ok=True, start_error=err), separation, hist)
     tc, e = ev["t_c"], np.zeros(sol.N)
     idx = np.nonzero(np.isfinite(tc))[0]
     with np.errstate(divide="ignore", over="ignore"):   # v0 0 in units: inf, named by the caller

@@ -338,6 +338,46 @@ def test_main_in_process_interrupted(tmp_path, capsys, monkeypatch):
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
+def test_a_signal_resent_while_its_line_is_printed_is_not_printed_again(tmp_path, capfd,
+                                                                         monkeypatch):
+    """A signal lost in a finaliser is sent again until ordinary code raises
+    it; here the command's error after it (a consequence of the interrupt)
+    became the Interrupted first, and the resent signal landed in the critical
+    section of the line: it was raised at its end, and ``viscoimpact:
+    interrupted`` was printed twice (fuzz ``signals`` seed 164, input 13641
+    of shard 1).  The line is printed once, exit 143."""
+    import weakref
+
+    from viscoimpact.cli import _common, simulate
+
+    monkeypatch.setattr(_files, "_resend", lambda signum: None)   # sent below instead
+
+    def lost_then_failed(res, args, outputs):
+        class A:
+            pass
+        a = A()
+
+        def cb(ref):
+            os.kill(os.getpid(), signal.SIGTERM)
+            sum(range(1000))                # the handler runs here, in the callback
+        r = weakref.ref(a, cb)              # noqa: F841
+        del a
+        raise RuntimeError("a consequence of the interrupt")
+    monkeypatch.setattr(simulate, "_write_history", lost_then_failed)
+    say, sent = _common.say, []
+
+    def say_as_the_signal_is_resent(line, stream=None):
+        if not sent:                        # the resending thread's signal, once
+            sent.append(os.kill(os.getpid(), signal.SIGTERM))
+            sum(range(1000))
+        say(line, stream)
+    monkeypatch.setattr(_common, "say", say_as_the_signal_is_resent)
+    code = cli.main([*SIM, "--csv", str(tmp_path / "h.csv")])
+    assert code == 143
+    assert capfd.readouterr().err == "viscoimpact: interrupted\n"
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
 def test_a_status_line_is_written_whole_before_the_interrupt():
     """``print`` wrote a line and its newline apart; a SIGTERM between them
     joined it to the next line (fuzz ``signals`` seed 156: ``wrote h.csv

@@ -37,7 +37,7 @@ import traceback
 import numpy as np
 
 from .._files import (Interrupted, check_output_path, critical, exit_status, interrupts,
-                      received_signal)
+                      received_signal, signal_handled)
 
 __all__ = ["PROG", "QuantityError", "quantity", "arg", "count", "Parser", "add_verbose",
            "output_file", "check_not_input", "write_error", "num", "json_value",
@@ -368,6 +368,7 @@ def _flush_stdout():
 
 
 def _interrupted(exc, verbose):
+    signal_handled()          # a signal lost in a finaliser: not sent once more
     try:
         with critical():
             if verbose:

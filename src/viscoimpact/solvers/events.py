@@ -29,6 +29,9 @@ __all__ = ["find_events", "polish_root"]
 
 _CHUNK = 32
 _EPS64 = 64 * np.finfo(float).eps
+#: a crossing's tolerance over the relative round-off shown at t = 0 (the
+#: terms' errors need not cancel at later times as they do there)
+_SAFETY = 8.0
 #: geometric growth of the grid step (relative to t) before the step is capped
 #: by the oscillation step; sign changes of real-exponential terms are
 #: separated by more than this on a logarithmic scale, and every bracket is
@@ -98,7 +101,8 @@ def _sign_change_down(y0, y1):
     return (y0 > 0) & (y1 < 0)
 
 
-def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None, touch_ok=False):
+def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None, touch_ok=False,
+                start_error=None):
     """Contact end, maxima of ``x`` and ``F`` (all ExpSums over N cases).
 
     ``v``, ``dF``, ``ddF`` are the derivatives of ``x`` and ``F`` (common
@@ -111,14 +115,42 @@ def find_events(target, dtarget, x, v, F, dF, ddF, *, t_start=None, touch_ok=Fal
     the compiled port :mod:`._kernel_events` of this function; the cases it
     hands back (an envelope underflowing before the crossing, a grid leaving
     the double range or longer than ``_MAX_POINTS``) are searched here.
+
+    ``start_error`` (N,), optional: the relative round-off of the history's
+    terms, shown by its mismatch at ``t = 0`` (:func:`start_error`); where it
+    exceeds the tolerance of a crossing (``_EPS64`` of the terms' size), that
+    tolerance is widened to ``_SAFETY`` times it (those cases are searched
+    here, not in the compiled port).
     """
+    tol = wide = None
+    if start_error is not None:
+        se = np.asarray(start_error, dtype=float)
+        tol = np.where(se > _EPS64, _SAFETY * se, _EPS64)
+        wide = np.flatnonzero(se > _EPS64)
     if t_start is None and x.n and _accel.enabled(x.n):
         sep = 1 if (target is F and dtarget is dF) else 0 if (target is x and dtarget is v) else -1
         if sep >= 0 and _same_exponents(x, F):
             return _find_events_kernel(bool(sep), target, dtarget, x, v, F, dF, ddF,
-                                       touch_ok=touch_ok)
+                                       touch_ok=touch_ok, tol=tol, wide=wide)
     return _find_events_numpy(target, dtarget, x, v, F, dF, ddF, t_start=t_start,
-                              touch_ok=touch_ok)
+                              touch_ok=touch_ok, tol=tol)
+
+
+def start_error(x, v, x0, v0):
+    r"""The relative round-off of the terms of a history ``x`` (ExpSum, N
+    cases) shown at ``t = 0``: :math:`|x(0) - x_0|` and :math:`|\dot x(0) -
+    v_0|` over the sizes of their terms there (0 where those are 0 or not
+    finite).  Terms far apart in rate (relaxation times 1e33 times faster
+    than the contact) carry residues known to ~1e-13 of themselves, which
+    cancel at ``t = 0`` only to that (fuzz_library seed 160, input 24228)."""
+    z = np.zeros(x.n)
+    out = z
+    with np.errstate(all="ignore"):
+        for h, h0 in ((x, x0), (v, v0)):
+            size = np.abs(h.c0) + h.transient_bound(z)
+            rel = np.abs(h(z) - h0) / size
+            out = np.maximum(out, np.where(np.isfinite(rel) & (size > 0), rel, 0.0))
+    return out
 
 
 def _same_exponents(x, F):
@@ -126,7 +158,8 @@ def _same_exponents(x, F):
                for a, b in ((x.mu, F.mu), (x.beta, F.beta), (x.w2, F.w2)))
 
 
-def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF, touch_ok=False):
+def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF, touch_ok=False,
+                        tol=None, wide=None):
     from ._kernel_events import events_kernel
     N = x.n
 
@@ -138,17 +171,21 @@ def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF, touch_ok=F
                   c(x.Q), c(F.c0), c(F.c1), c(F.a), c(F.P), c(F.Q), res, status)
     out = dict(t_c=res[:, 0], x_m=res[:, 1], t_m=res[:, 2], F_M=res[:, 3], t_M=res[:, 4])
     out["touch"] = np.full(N, np.nan)
+    out["tol"] = np.full(N, _EPS64)
     back = np.nonzero(status)[0]
+    if wide is not None and wide.size:
+        back = np.union1d(back, wide)
     if back.size:
         sub = _find_events_numpy(*(h.take(back) for h in (target, dtarget, x, v, F, dF, ddF)),
-                                 touch_ok=touch_ok)
+                                 touch_ok=touch_ok,
+                                 tol=None if tol is None else tol[back])
         for key in out:
             out[key][back] = sub[key]
     return out
 
 
 def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end=None,
-                       touch_ok=False):
+                       touch_ok=False, tol=None):
     """:func:`find_events` in numpy, vectorised over cases (the reference).
 
     Besides the events, ``touch``: with ``touch_ok``, the time of the first
@@ -158,8 +195,11 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
     ``_AFTER_TOUCH`` grid points (``t_c = nan``); nan elsewhere.  Without
     ``touch_ok`` a stuck case is searched on to its proof or the grid bound.  ``t_end`` (N,):
     the contact ends there (the end found by the caller for such a case;
-    nan: searched), so that the maxima are those before it."""
+    nan: searched), so that the maxima are those before it.  ``tol`` (N,):
+    the relative tolerance of a crossing of each case (default ``_EPS64``;
+    :func:`find_events`), returned as ``tol``."""
     N = x.n
+    rtol = np.full(N, _EPS64) if tol is None else np.asarray(tol, dtype=float)
     t_touch = np.full(N, np.nan)
     touch_pts = np.zeros(N, dtype=np.int64)
     t_end = np.full(N, np.nan) if t_end is None else np.asarray(t_end, float)
@@ -232,7 +272,7 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
         # critical velocity the force touches zero and the impact is plastic.
         # Round-off is relative to the size of the terms at that time (a slow
         # mode can carry a genuinely tiny force long after the fast ones died)
-        tolg = _EPS64 * (np.abs(tg.c0)[:, None] + tg.transient_bound(T))
+        tolg = rtol[act, None] * (np.abs(tg.c0)[:, None] + tg.transient_bound(T))
         below = Y < -tolg
         down = (below[:, 1:] & ~below[:, :-1]) & ~pm[:, None]
         # bracket from the last positive sample (the one before may be in [-tol, 0])
@@ -381,7 +421,7 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
                     f"{_MAX_POINTS} grid points (e.g. case {int(bad[0])}, t = {t_prev[bad[0]]:.6g} s); "
                     "the parameters are probably outside the supported range")
     t_touch[np.isfinite(t_c) | (not touch_ok)] = np.nan   # (kept: stuck, or t_c = inf)
-    return dict(t_c=t_c, x_m=x_m, t_m=t_m, F_M=F_M, t_M=t_M, touch=t_touch)
+    return dict(t_c=t_c, x_m=x_m, t_m=t_m, F_M=F_M, t_M=t_M, touch=t_touch, tol=rtol)
 
 
 def _fdf(f, df, rows):

@@ -175,7 +175,8 @@ def _proven_touches(sol, ev, separation, hist):
         return out
     tm = polish_root(_fdf(dtarget, dtarget.derivative(), j), None, lo[ok], hi[ok])
     tg = target.take(j)
-    tol = _EPS64 * (np.abs(tg.c0) + tg.transient_bound(tm[:, None])[:, 0])
+    rtol = ev["tol"][j] if "tol" in ev else _EPS64
+    tol = rtol * (np.abs(tg.c0) + tg.transient_bound(tm[:, None])[:, 0])
     near = np.abs(tg(tm)) <= tol
     out[j[near]] = tm[near]
     return out
@@ -212,7 +213,7 @@ def resolve_touches(sol, ev, separation, hist):
     j = idx[again]
     if j.size:
         sub = _find_events_numpy(*(h.take(j) for h in hist), t_end=t_end[again],
-                                 touch_ok=False)
+                                 touch_ok=False, tol=ev["tol"][j] if "tol" in ev else None)
         for key in ("t_c", "x_m", "t_m", "F_M", "t_M"):
             ev[key][j] = sub[key]
     ev["touch"][idx] = np.nan
