@@ -1208,3 +1208,33 @@ def test_creep_under_gravity_with_residues_far_apart(case, numpy_path, monkeypat
     assert not bool(r.rebound) and float(r.restitution) == 0.0
     assert float(r.max_displacement) == pytest.approx(m * g / kinf, rel=1e-12)
     assert float(r.time_of_max_displacement) == math.inf
+
+
+_NEAR_REST_UNDER_HEAVY_LOADS = [   # fuzz_library far_rates, CI slice seed 20260, inputs 66 and 110
+    (412.1173186438909, [13.002112203707348] * 3,
+     [7.267529118139539e+48, 7.793652104042219e+50, 7.994282029953493e+48],
+     1.375114689833752e+174, 9.80665, 4.826530770363463e-07, "overlap"),
+    (7946.903725426636, [590.0293686270825] * 3,
+     [5.797812357778118e+58, 6.377593593555931e+58, 1.3148577129796515e+61],
+     2.137282879505421e+180, 6.083581153240585e+17, 3.2232003587922615e-17, "force"),
+]
+
+
+@pytest.mark.parametrize("case", _NEAR_REST_UNDER_HEAVY_LOADS)
+def test_no_rebound_when_the_touch_has_dissipated_more_than_the_impact_brought(case):
+    """Branches relaxing ~1e37 times faster than the contact are a dashpot
+    of damping ratio ~1e-37; the impact (v0 = sqrt(2 g h0)) brings 1e-176 of
+    the static energy (m g)^2/k_inf: the layer swings to 2 m g / k_inf and back
+    to a minimum above zero by the dissipation, a round-off touch.  The
+    residues (1e-14 of themselves at t = 0) had made it a crossing, with a
+    restitution of 5.6e82 and 4.4e98; with the tolerance widened to that
+    round-off it is a touch, and the energy balance proves that the contact
+    never ends (solvers.touch._never_ends).  Expected values: the undamped
+    limit, x_m = 2 m g / k_inf and F_M = 2 m g."""
+    kinf, k, tau, m, g, h0, sep = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau, b=0.0), m, h0=h0, g=g, separation=sep)
+    assert not bool(r.rebound) and float(r.restitution) == 0.0 and math.isinf(float(r.duration))
+    assert float(r.max_displacement) == pytest.approx(2 * m * g / kinf, rel=1e-12)
+    assert float(r.max_force) == pytest.approx(2 * m * g, rel=1e-12)

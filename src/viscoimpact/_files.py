@@ -464,7 +464,9 @@ def _unraisable(unraisable):
     """sys.unraisablehook inside the block: an :class:`Interrupted` raised in a
     finaliser (a ``__del__``, a weak-reference callback, importlib's module-lock
     callback) can only be printed and dropped by Python, and the command would
-    go on; it is sent again instead (fuzz ``signals`` entry)."""
+    go on; it is sent again instead (fuzz ``signals`` entry).  Once the
+    interrupt has been raised, any other exception of a finaliser is its
+    consequence and is not printed; before it, it is printed as usual."""
     exc = unraisable.exc_value
     if (isinstance(exc, Interrupted) and _State.depth and _State.raised == exc.signum
             and _State.hook is not None):
@@ -475,6 +477,12 @@ def _unraisable(unraisable):
         if not _State.resend:
             _State.resend = True
             threading.Thread(target=_resend, args=(exc.signum,), daemon=True).start()
+        return
+    if _State.depth and _State.raised is not None and _State.hook is not None:
+        # a finaliser failing while the interrupt unwinds the command, on a
+        # structure it left half-updated (matplotlib's callback registry: a
+        # KeyError in ``CallbackRegistry._remove_proxy``, fuzz ``signals`` seed
+        # 164, 3 inputs): a consequence of the interrupt, not printed
         return
     (_State.hook or sys.__unraisablehook__)(unraisable)
 

@@ -230,6 +230,45 @@ def test_a_signal_that_lands_in_the_resending_hook_is_not_printed(capfd, monkeyp
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
+def _failing_finaliser(before=None):
+    """A weak-reference callback that raises KeyError (after ``before()``)."""
+    import weakref
+
+    class A:
+        pass
+    a = A()
+
+    def cb(ref):
+        if before is not None:
+            before()
+        raise KeyError("half-updated")
+    r = weakref.ref(a, cb)
+    del a
+    return r
+
+
+def test_a_finaliser_failing_after_the_interrupt_is_not_printed(monkeypatch):
+    """matplotlib's ``CallbackRegistry._remove_proxy`` (a weak-reference
+    callback) failed on the registry that the interrupt had left half-updated
+    while the command unwound: Python printed 'Exception ignored in ...' with
+    its traceback (fuzz ``signals`` seed 164, 3 inputs).  After the interrupt
+    such an error is its consequence and is not printed (not passed to the
+    hook in place); before it, it is."""
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: seen.append(u.exc_value))
+    with pytest.raises(_files.Interrupted):
+        with _files.interrupts():
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(1.0)
+            finally:
+                _failing_finaliser()         # collected while the interrupt unwinds
+    assert seen == []
+    with _files.interrupts():
+        _failing_finaliser()
+    assert [type(e) for e in seen] == [KeyError]
+
+
 def test_a_lost_signal_is_raised_when_its_block_ends_first(capfd, monkeypatch):
     """A signal lost in a finaliser just before the block ends, before the
     thread has sent it again: the end of the block raises it (after the

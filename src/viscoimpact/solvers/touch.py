@@ -71,10 +71,11 @@ def kernel_may_miss(kinf, k, m, g, res):
                 & (xm <= 2.0 * m * g / kinf * (1.0 + 1e-6)))
 
 
-def _rebound_ends(sol, idx, t_star, separation):
+def _rebound_ends(sol, idx, t_star, separation, ev=None):
     """The end of contact and the velocity there (arrays of the cases ``idx``
     of ``sol`` that touched zero at ``t_star`` [s]), by the energy balance;
-    nan where it does not decide."""
+    nan where it does not decide; inf where it proves that the contact never
+    ends (:func:`_never_ends`, with the maxima ``ev`` of the search)."""
     from ..energy import _panels_integral
     m, g, v0 = sol.m[idx], sol.g[idx], sol.v0[idx]
     kinf, b = sol.kinf[idx], sol.b[idx]
@@ -121,6 +122,10 @@ def _rebound_ends(sol, idx, t_star, separation):
     for f, fs, i in zip(Fi, Fs, slow):
         dF = np.where(fast[:, i], 0.0, eps * (np.abs(f.c0) + f.transient_bound(ts)))
         err = err + (np.abs(fs) * dF + 0.5 * dF * dF) / k[:, i]
+    # (D = W - E0 - U0 carries the round-off of W's history, not of the velocity)
+    rtol = eps if ev is None or "tol" not in ev else np.maximum(ev["tol"][idx], eps)
+    never = _never_ends(ok, W - E0 - U0, 4.0 * rtol * (E0 + U0 + W), m, g, kinf, b_eff,
+                        np.sum(np.where(fast, 0.0, k), axis=1), separation, ev, idx)
     ok &= (R > R_MIN * (E0 + U0)) & (R > 1e3 * err) & (acc > 0)
     mg = m * g
     with np.errstate(all="ignore"):
@@ -145,7 +150,41 @@ def _rebound_ends(sol, idx, t_star, separation):
         ok &= np.isfinite(s1) & (s1 < 0) & (-s1 * om <= DIP_MAX) & (ts + s1 > 0) & (e2 >= 0)
         vout[ok] = -(np.sqrt(np.maximum(e2, 0.0)) * v0)[ok]
     out[ok] = (ts + s1)[ok]
+    out[never & ~ok] = np.inf
     return out, vout
+
+
+def _never_ends(ok, D, err, m, g, kinf, b, k_slow, separation, ev, idx):
+    r"""Cases (mask) whose contact provably never ends: the energy dissipated
+    by the touch exceeds the energy brought in by :math:`D > 0`.  With the
+    energy :math:`E = \tfrac12 m\dot x^2 + \tfrac12 k_\infty x^2 + \sum_i
+    F_i^2/(2k_i) - m g x = E_0 + U(0) - W(t)`, non-increasing, every later
+    time has :math:`E \le -D`: at :math:`x = 0` that is impossible (``"overlap"``);
+    at :math:`F = k_\infty x + N = 0` it needs :math:`m g x \ge D` and, as
+    :math:`\tfrac12 m \dot x^2 + \sum_i F_i^2/(2k_i) \le (mg)^2/(2k_\infty)`,
+    :math:`|N| = |b\dot x + \sum_i F_i| \le m g \sqrt{(b^2/m + \sum_i
+    k_i)/k_\infty}`, so that :math:`D > (mg)^2/k_\infty \sqrt{(b^2/m + \sum_i
+    k_i)/k_\infty}` rules it out (``"force"``; ``b`` with the fast branches'
+    dashpots, the sum over the others).  A weakly damped layer loaded from near
+    rest by gravity many orders above its impact (``fuzz_library`` far_rates:
+    m = 1e174 kg, g = 9.8, v0 = 3e-3 m/s) returns to a minimum that is a
+    round-off touch of zero, above it by the dissipation: no rebound.
+    Decided only with the maxima found by the search at or above the bounds
+    that the same energy sets on every later value (:math:`x \le x_+`, the
+    larger root of :math:`\tfrac12 k_\infty x^2 - m g x = -D`, and
+    :math:`F \le k_\infty x_+ + |N|`), to 1e-12, where ``ev`` is given."""
+    if ev is None:
+        return np.zeros(ok.size, dtype=bool)
+    mg = m * g
+    with np.errstate(all="ignore"):
+        never = ok & (D > 1e3 * err)
+        nmax = mg * np.sqrt((b * b / m + k_slow) / kinf)
+        if separation == "force":
+            never &= D > (1.0 + 1e-9) * mg * nmax / kinf + 1e3 * err
+        xp = (mg + np.sqrt(np.maximum(mg * mg - 2.0 * kinf * D, 0.0))) / kinf
+        never &= ev["x_m"][idx] >= xp * (1.0 - 1e-12)
+        never &= ev["F_M"][idx] >= (kinf * xp + nmax) * (1.0 - 1e-12)
+    return never
 
 
 def _proven_touches(sol, ev, separation, hist):
@@ -203,10 +242,11 @@ def resolve_touches(sol, ev, separation, hist):
     if not idx.size:
         return ev
     if hasattr(sol, "branch_force"):
-        t_end, v_end = _rebound_ends(sol, idx, touch[idx], separation)
+        t_end, v_end = _rebound_ends(sol, idx, touch[idx], separation, ev)
     else:                                   # merged branches: not decided here
         t_end = v_end = np.full(idx.size, np.nan)
     ev["v_c"][idx] = v_end
+    ev["t_c"][idx[np.isposinf(t_end)]] = np.inf      # never ends: the maxima stand
     # searched again: the decided ones to their end, the stuck ones as before
     # (a proof that none follows, t_c = inf, stands where not decided)
     again = np.isfinite(t_end) | np.isnan(ev["t_c"][idx])
