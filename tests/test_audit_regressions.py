@@ -1238,3 +1238,56 @@ def test_no_rebound_when_the_touch_has_dissipated_more_than_the_impact_brought(c
     assert not bool(r.rebound) and float(r.restitution) == 0.0 and math.isinf(float(r.duration))
     assert float(r.max_displacement) == pytest.approx(2 * m * g / kinf, rel=1e-12)
     assert float(r.max_force) == pytest.approx(2 * m * g, rel=1e-12)
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("separation", ["force", "overlap"])
+def test_largest_swing_of_a_layer_relaxing_1e12_times_slower_than_it_swings(
+        separation, numpy_path, monkeypatch):
+    """The open class of guarantees §4 (fuzz_library far_rates): branches
+    relaxing 1e12 times slower than the layer oscillates, loaded from near rest
+    by gravity.  The static deflection creeps from m g/k0 to m g/kinf while the
+    swing decays as slowly: the largest penetration comes ~1e11 periods on, and
+    the search walked 400000 grid points to a RuntimeError (> 50 CPU-s).  The
+    envelope of the swing settles it (solvers.envelope).  Checked against the
+    exact history evaluated densely (not the envelope): around t_m its largest
+    value is x_m (to the time resolution of a double there), and in 400 windows of two periods spread over 1e2 .. 1e19 s
+    no value exceeds it; the force's largest value is the first swing's,
+    2 m g, and the penetration never returns to zero."""
+    from viscoimpact.solvers.linear import solve_linear
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    model = vi.Prony(11972.17, [705.906] * 2, [9.7278e15, 1.07006e16])
+    m, v0, g = 8.0077e11, 1.847e-3, 9.80665
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(model, m, v0, g=g, separation=separation)
+    assert not bool(r.rebound) and math.isinf(float(r.duration))
+    xm, tm = float(r.max_displacement), float(r.time_of_max_displacement)
+    _, sol = solve_linear(model, m, v0, g)
+    x = sol.x
+    w = math.sqrt(float(np.max(x.w2)))
+    period = 2 * math.pi / w
+    assert tm > 1e10 * period and xm > 1.009 * 2 * m * g / (11972.17 + 2 * 705.906)
+    # (at t ~ 1e16 s a double resolves time to ~1 s, 1e-4 rad of the swing:
+    # the sampled peaks fall short of the supremum by up to ~1e-11 of it)
+    near = tm + period * np.linspace(-3, 3, 60001)
+    top = float(np.max(x(near[None, :])))
+    assert top <= xm * (1 + 1e-15) and top == pytest.approx(xm, rel=1e-10)
+    centres = np.geomspace(1e2, 1e19, 400)
+    win = centres[:, None] + period * np.linspace(0, 2, 400)[None, :]
+    vals = x(win.reshape(1, -1))
+    assert float(np.max(vals)) <= xm * (1 + 1e-12)
+    assert float(np.min(vals)) > 0
+    assert float(r.max_force) == pytest.approx(2 * m * g, rel=1e-9)
+
+
+def test_drop_test_of_a_layer_relaxing_1e22_times_slower_than_it_swings():
+    """fuzz_library seed 160, input 31477: the same class through drop_test, a
+    standard solid with tau = 2^62 s dropped from h0 = 2.4e-321 m (from rest):
+    the grid-point RuntimeError; it comes to rest on the layer."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.drop_test(vi.StandardSolid(1203198.02, 918417.41, 2.0 ** 62), 0.0837,
+                         h0=2.446e-321)
+    assert r.outcome == "rest" and len(r.bounces) == 1

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _accel
+from .envelope import envelope_positive, envelope_sup
 
 __all__ = ["find_events", "polish_root"]
 
@@ -185,7 +186,7 @@ def _find_events_kernel(sep_force, target, dtarget, x, v, F, dF, ddF, touch_ok=F
 
 
 def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end=None,
-                       touch_ok=False, tol=None):
+                       touch_ok=False, tol=None, no_end=None):
     """:func:`find_events` in numpy, vectorised over cases (the reference).
 
     Besides the events, ``touch``: with ``touch_ok``, the time of the first
@@ -197,7 +198,8 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
     the contact ends there (the end found by the caller for such a case;
     nan: searched), so that the maxima are those before it.  ``tol`` (N,):
     the relative tolerance of a crossing of each case (default ``_EPS64``;
-    :func:`find_events`), returned as ``tol``."""
+    :func:`find_events`), returned as ``tol``.  ``no_end`` (N,) bool: cases
+    proven never to end (``t_c = inf``), searched for their maxima only."""
     N = x.n
     rtol = np.full(N, _EPS64) if tol is None else np.asarray(tol, dtype=float)
     t_touch = np.full(N, np.nan)
@@ -218,6 +220,9 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
     t_M = np.zeros(N)
     active = np.ones(N, dtype=bool)
     phase_max = np.zeros(N, dtype=bool)  # searching only for maxima (no rebound)
+    if no_end is not None:
+        phase_max |= np.asarray(no_end, dtype=bool)
+        t_c[phase_max] = np.inf
     t_prev = t0.copy()
     y_prev = target(t_prev)
     dy_prev = dtarget(t_prev)
@@ -398,8 +403,16 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
         still = np.nonzero(active)[0]
         if still.size:
             tl = t_prev[still]
-            never = (target.take(still).asymptote_sign_time(tl) & ~phase_max[still]
+            tg_s = target.take(still)
+            never = (tg_s.asymptote_sign_time(tl) & ~phase_max[still]
                      & np.isnan(t_end[still]))
+            # one oscillation >= 1e8 times faster than the rest: its lower
+            # envelope stays above zero (solvers.envelope)
+            maybe = np.flatnonzero(~never & ~phase_max[still] & np.isnan(t_end[still]))
+            if maybe.size:
+                tol_s = rtol[still[maybe]] * (np.abs(tg_s.c0[maybe])
+                                              + tg_s.take(maybe).transient_bound(tl[maybe]))
+                never[maybe] = envelope_positive(tg_s.take(maybe), tl[maybe], tol_s)
             if never.any():
                 t_c[still[never]] = np.inf
                 phase_max[still[never]] = True
@@ -461,7 +474,6 @@ def _maxima_settled(xs, Fs, t, x_m, t_m, F_M, t_M, ii):
         # layer dropped from rest, whose creep rate is 1e-5 of its oscillation's
         # decay rate, walked 400000 grid points)
         ok = ok | creep | s.below_limit_time(t)
-        done &= ok
         # where the limit is the supremum, record it
         # a "maximum" within round-off of the limit is the limit itself (late
         # sign changes of the derivative are round-off once the transient died)
@@ -469,4 +481,16 @@ def _maxima_settled(xs, Fs, t, x_m, t_m, F_M, t_M, ii):
         sel = ii[sup_lim]
         best[sel] = np.where(creep[sup_lim], np.inf, lim[sup_lim])
         tbest[sel] = np.inf
+        # one oscillation >= 1e8 times faster than the rest: the envelope's
+        # maximum (solvers.envelope; the largest swing ~1e12 periods on)
+        if not ok.all():
+            rest = np.flatnonzero(~ok)
+            env, sup, tsup = envelope_sup(s.take(rest), t[rest])
+            if env.any():
+                er, gi = rest[env], ii[rest[env]]
+                up = sup[env] > best[gi]
+                best[gi[up]] = sup[env][up]
+                tbest[gi[up]] = tsup[env][up]
+                ok[er] = True
+        done &= ok
     return done

@@ -74,8 +74,9 @@ def kernel_may_miss(kinf, k, m, g, res):
 def _rebound_ends(sol, idx, t_star, separation, ev=None):
     """The end of contact and the velocity there (arrays of the cases ``idx``
     of ``sol`` that touched zero at ``t_star`` [s]), by the energy balance;
-    nan where it does not decide; inf where it proves that the contact never
-    ends (:func:`_never_ends`, with the maxima ``ev`` of the search)."""
+    nan where it does not decide; +inf where it proves that the contact never
+    ends and the maxima of the search ``ev`` are settled, -inf where it never
+    ends but they are not (:func:`_never_ends`)."""
     from ..energy import _panels_integral
     m, g, v0 = sol.m[idx], sol.g[idx], sol.v0[idx]
     kinf, b = sol.kinf[idx], sol.b[idx]
@@ -124,7 +125,7 @@ def _rebound_ends(sol, idx, t_star, separation, ev=None):
         err = err + (np.abs(fs) * dF + 0.5 * dF * dF) / k[:, i]
     # (D = W - E0 - U0 carries the round-off of W's history, not of the velocity)
     rtol = eps if ev is None or "tol" not in ev else np.maximum(ev["tol"][idx], eps)
-    never = _never_ends(ok, W - E0 - U0, 4.0 * rtol * (E0 + U0 + W), m, g, kinf, b_eff,
+    never, found = _never_ends(ok, W - E0 - U0, 4.0 * rtol * (E0 + U0 + W), m, g, kinf, b_eff,
                         np.sum(np.where(fast, 0.0, k), axis=1), separation, ev, idx)
     ok &= (R > R_MIN * (E0 + U0)) & (R > 1e3 * err) & (acc > 0)
     mg = m * g
@@ -150,7 +151,7 @@ def _rebound_ends(sol, idx, t_star, separation, ev=None):
         ok &= np.isfinite(s1) & (s1 < 0) & (-s1 * om <= DIP_MAX) & (ts + s1 > 0) & (e2 >= 0)
         vout[ok] = -(np.sqrt(np.maximum(e2, 0.0)) * v0)[ok]
     out[ok] = (ts + s1)[ok]
-    out[never & ~ok] = np.inf
+    out[never & ~ok] = np.where(found, np.inf, -np.inf)[never & ~ok]
     return out, vout
 
 
@@ -169,12 +170,13 @@ def _never_ends(ok, D, err, m, g, kinf, b, k_slow, separation, ev, idx):
     rest by gravity many orders above its impact (``fuzz_library`` far_rates:
     m = 1e174 kg, g = 9.8, v0 = 3e-3 m/s) returns to a minimum that is a
     round-off touch of zero, above it by the dissipation: no rebound.
-    Decided only with the maxima found by the search at or above the bounds
-    that the same energy sets on every later value (:math:`x \le x_+`, the
-    larger root of :math:`\tfrac12 k_\infty x^2 - m g x = -D`, and
-    :math:`F \le k_\infty x_+ + |N|`), to 1e-12, where ``ev`` is given."""
+    Returns (never, found): ``found`` where the maxima of the search ``ev``
+    are at or above the bounds that the same energy sets on every later value
+    (:math:`x \le x_+`, the larger root of :math:`\tfrac12 k_\infty x^2 - m g
+    x = -D`, and :math:`F \le k_\infty x_+ + |N|`), to 1e-12; elsewhere the
+    maxima are searched for (the contact never ends)."""
     if ev is None:
-        return np.zeros(ok.size, dtype=bool)
+        return np.zeros(ok.size, dtype=bool), np.zeros(ok.size, dtype=bool)
     mg = m * g
     with np.errstate(all="ignore"):
         never = ok & (D > 1e3 * err)
@@ -182,9 +184,9 @@ def _never_ends(ok, D, err, m, g, kinf, b, k_slow, separation, ev, idx):
         if separation == "force":
             never &= D > (1.0 + 1e-9) * mg * nmax / kinf + 1e3 * err
         xp = (mg + np.sqrt(np.maximum(mg * mg - 2.0 * kinf * D, 0.0))) / kinf
-        never &= ev["x_m"][idx] >= xp * (1.0 - 1e-12)
-        never &= ev["F_M"][idx] >= (kinf * xp + nmax) * (1.0 - 1e-12)
-    return never
+        found = ((ev["x_m"][idx] >= xp * (1.0 - 1e-12))
+                 & (ev["F_M"][idx] >= (kinf * xp + nmax) * (1.0 - 1e-12)))
+    return never, found
 
 
 def _proven_touches(sol, ev, separation, hist):
@@ -246,14 +248,18 @@ def resolve_touches(sol, ev, separation, hist):
     else:                                   # merged branches: not decided here
         t_end = v_end = np.full(idx.size, np.nan)
     ev["v_c"][idx] = v_end
-    ev["t_c"][idx[np.isposinf(t_end)]] = np.inf      # never ends: the maxima stand
-    # searched again: the decided ones to their end, the stuck ones as before
-    # (a proof that none follows, t_c = inf, stands where not decided)
-    again = np.isfinite(t_end) | np.isnan(ev["t_c"][idx])
+    settled = np.isposinf(t_end)             # never ends, its maxima found
+    ev["t_c"][idx[settled]] = np.inf
+    # searched again: the decided ones to their end (or for their maxima only:
+    # never ending), the stuck ones as before (a proof that none follows,
+    # t_c = inf, stands where not decided)
+    again = ~settled & (np.isfinite(t_end) | np.isnan(ev["t_c"][idx]))
     j = idx[again]
     if j.size:
-        sub = _find_events_numpy(*(h.take(j) for h in hist), t_end=t_end[again],
-                                 touch_ok=False, tol=ev["tol"][j] if "tol" in ev else None)
+        sub = _find_events_numpy(*(h.take(j) for h in hist),
+                                 t_end=np.where(np.isneginf(t_end), np.nan, t_end)[again],
+                                 touch_ok=False, tol=ev["tol"][j] if "tol" in ev else None,
+                                 no_end=np.isneginf(t_end)[again])
         for key in ("t_c", "x_m", "t_m", "F_M", "t_M"):
             ev[key][j] = sub[key]
     ev["touch"][idx] = np.nan
