@@ -1291,3 +1291,35 @@ def test_drop_test_of_a_layer_relaxing_1e22_times_slower_than_it_swings():
         r = vi.drop_test(vi.StandardSolid(1203198.02, 918417.41, 2.0 ** 62), 0.0837,
                          h0=2.446e-321)
     assert r.outcome == "rest" and len(r.bounces) == 1
+
+
+@pytest.mark.parametrize("numpy_path", [False, True])
+@pytest.mark.parametrize("sep", ["force", "overlap"])
+def test_rebound_of_a_heavy_load_whose_touch_velocity_is_below_round_off(
+        sep, numpy_path, monkeypatch):
+    """fuzz_library seed 166, input 50700 (overlap: the grid-point hang; force:
+    "no rebound", a wrong answer already before the widened tolerance; with
+    that tolerance and before it, overlap gave e = 3.8e8).  Branches 1e40
+    times faster than the contact are a dashpot b = sum k_i tau_i (damping
+    ratio 1e-40); m = 1.7e21 kg under g = 4.6e5 m/s^2 swings about
+    c = m g / kinf = 4.2e20 m and returns below zero by (v0/w)^2/(2c) = 1e-10 m.
+    The history's velocity carries a round-off 30 times v0, so the energy
+    balance takes the touch's exact velocity (0 for overlap, -b a / kinf for
+    force).  Reference: the undamped closed form for the end of contact, and
+    e^2 = 1 - W/E0 with W = pi b w c^2 dissipated over the one period."""
+    if numpy_path:
+        monkeypatch.setenv("VISCOIMPACT_NO_NUMBA", "1")
+    kinf, k = 1853707.8000048567, [1193674.7267330505] * 3
+    tau = [1.5812988413374406e-34, 1.2161493896527343e-32, 1.6234920137736402e-33]
+    m, g, v0 = 1.6985765610813338e+21, 456564.9266021232, 0.01085191748684764
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = vi.impact(vi.Prony(kinf, k, tau, b=0.0), m, v0, g=g, separation=sep)
+    w, c = math.sqrt(kinf / m), m * g / kinf
+    phi = math.atan2(v0 / w, c)
+    b = sum(ki * ti for ki, ti in zip(k, tau))
+    assert bool(r.rebound)
+    assert float(r.duration) == pytest.approx((2 * math.pi - 2 * phi) / w, rel=1e-14)
+    e_ref = math.sqrt(1.0 - math.pi * b * w * c * c / (0.5 * m * v0 * v0))
+    assert float(r.restitution) == pytest.approx(e_ref, abs=1e-12)
+    assert float(r.max_displacement) == pytest.approx(c + math.hypot(c, v0 / w), rel=1e-12)

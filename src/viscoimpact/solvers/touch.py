@@ -98,7 +98,16 @@ def _rebound_ends(sol, idx, t_star, separation, ev=None):
     if not ok.any():
         return out, vout
     ts = np.where(ok, t_star, 0.0)
-    vs, acc = v(ts), a(ts)
+    # with "overlap" the touch is a minimum of x, polished where v = 0: its
+    # exact velocity, not the history's (whose round-off, eps of the swing's
+    # speed omega m g / k_inf, exceeded v0 30 times: fuzz_library seed 166,
+    # input 50700, m = 1.7e21 kg under g = 4.6e5, searched to its grid bound)
+    # With "force" and every branch a dashpot, the touch is a minimum of
+    # F = k_inf x + b_eff v, where k_inf v + b_eff a = 0: v = -b_eff a / k_inf
+    overlap = separation != "force"
+    acc = a(ts)
+    elastic = np.ones(idx.size, dtype=bool) if overlap else fast.all(axis=1)
+    vs = np.where(elastic, 0.0 if overlap else -b_eff * acc / kinf, v(ts))
     Fs = [np.where(fast[:, i], k[:, i] * tau[:, i] * vs, f(ts)) for i, f in zip(slow, Fi)]
     E0 = 0.5 * m * v0 * v0
     U0 = np.sum(sol.F0[idx] ** 2 / (2 * k), axis=1) if n else np.zeros(idx.size)
@@ -118,7 +127,7 @@ def _rebound_ends(sol, idx, t_star, separation, ev=None):
     # round-off of R's terms: each evaluated history is known to eps of the
     # bound of its terms at t_star
     eps = 64 * np.finfo(float).eps
-    dv = eps * (np.abs(v.c0) + v.transient_bound(ts))
+    dv = np.where(elastic, eps * np.abs(vs), eps * (np.abs(v.c0) + v.transient_bound(ts)))
     err = eps * (E0 + U0 + W) + m * np.abs(vs) * dv + 0.5 * m * dv * dv
     for f, fs, i in zip(Fi, Fs, slow):
         dF = np.where(fast[:, i], 0.0, eps * (np.abs(f.c0) + f.transient_bound(ts)))
@@ -206,20 +215,28 @@ def _proven_touches(sol, ev, separation, hist):
     idx = np.flatnonzero(cand)
     if not idx.size:
         return out
+    # the recorded maximum may be a later swing's peak, above the first by
+    # round-off (fuzz_library seed 166, input 50700, "force": the end of contact
+    # came out one period late): the peak as many whole periods earlier first
     with np.errstate(all="ignore"):
-        lo = t_max[idx] + 0.5 * np.pi / w[idx]
-        hi = t_max[idx] + 1.5 * np.pi / w[idx]
-        d = dtarget.take(idx)
-        ok = np.isfinite(hi) & (d(lo) < 0) & (d(hi) > 0)
-    j = idx[ok]
-    if not j.size:
-        return out
-    tm = polish_root(_fdf(dtarget, dtarget.derivative(), j), None, lo[ok], hi[ok])
-    tg = target.take(j)
-    rtol = ev["tol"][j] if "tol" in ev else _EPS64
-    tol = rtol * (np.abs(tg.c0) + tg.transient_bound(tm[:, None])[:, 0])
-    near = np.abs(tg(tm)) <= tol
-    out[j[near]] = tm[near]
+        period = 2.0 * np.pi / w[idx]
+        first = t_max[idx] - np.floor(t_max[idx] / period) * period
+    for peak in (first, t_max[idx]):
+        left = np.isnan(out[idx])
+        with np.errstate(all="ignore"):
+            lo = peak + 0.5 * np.pi / w[idx]
+            hi = peak + 1.5 * np.pi / w[idx]
+            d = dtarget.take(idx)
+            ok = left & np.isfinite(hi) & (d(lo) < 0) & (d(hi) > 0)
+        j = idx[ok]
+        if not j.size:
+            continue
+        tm = polish_root(_fdf(dtarget, dtarget.derivative(), j), None, lo[ok], hi[ok])
+        tg = target.take(j)
+        rtol = ev["tol"][j] if "tol" in ev else _EPS64
+        tol = rtol * (np.abs(tg.c0) + tg.transient_bound(tm[:, None])[:, 0])
+        near = np.abs(tg(tm)) <= tol
+        out[j[near]] = tm[near]
     return out
 
 
