@@ -79,7 +79,6 @@ def _extreme(s, t, sign):
     """(ok, extreme value, its time) of ``sign * (S + sign A e^{-beta t})``:
     the envelope's maximum (sign 1) or minus the lower envelope's minimum."""
     from .expsum import ExpSum
-    from .events import _fdf, polish_root
     N = s.n
     ok, col = _split(s)
     sup, tsup = np.full(N, np.nan), np.full(N, np.nan)
@@ -121,8 +120,7 @@ def _extreme(s, t, sign):
         dlo, dhi = dU.take(rows)(lo_t), dU.take(rows)(hi_t)
         br = (dlo > 0) & (dhi < 0)
         if br.any():
-            rr = rows[br]
-            tu[rr] = polish_root(_fdf(dU, dU.derivative(), rr), None, lo_t[br], hi_t[br])
+            tu[rows[br]] = _bisect(dU.take(rows[br]), lo_t[br], hi_t[br])
     with np.errstate(all="ignore"):
         phi = np.arctan2(Q / om, P)
         n = np.round((om * tu - phi) / (2.0 * np.pi))
@@ -137,3 +135,19 @@ def _extreme(s, t, sign):
     tsup[idx[fin]] = tp[fin]
     ok[idx[~fin]] = False
     return ok, sup, tsup
+
+
+def _bisect(f, lo, hi):
+    """The zero of the ExpSum ``f`` (N cases) between ``lo`` (f > 0) and ``hi``
+    (f < 0), by bisection to adjacent doubles (the envelope's maximum; the
+    Newton polish of :mod:`.events` would make the two modules import each
+    other)."""
+    lo, hi = lo.copy(), hi.copy()
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if not np.any((mid > lo) & (mid < hi)):
+            break
+        up = f(mid) > 0
+        lo = np.where(up, mid, lo)
+        hi = np.where(up, hi, mid)
+    return 0.5 * (lo + hi)
