@@ -107,6 +107,7 @@ def run(args):
                                  f"{', '.join(recovery.TRUTHS)} and NOISE in "
                                  f"{', '.join(recovery.NOISES)}")
             cells.append((fam, noise))
+    args.ringing = {"off": False, "on": True, "auto": "auto"}[args.ringing]
     models = None if args.models == ["none"] else (
         "all" if args.models == ["all"] else args.models)
     t_start = time.monotonic()
@@ -128,7 +129,7 @@ def run(args):
             rec = recovery.replicate(fam, noise, seed, models=models, methods=methods,
                                      n_boot=args.n_boot, fit_timeout=args.fit_timeout,
                                      interval_timeout=args.interval_timeout,
-                                     estimators=args.estimators)
+                                     estimators=args.estimators, ringing=args.ringing)
         except (ValueError, RuntimeError) as exc:
             rec = {"family": fam, "noise": noise, "seed": seed, "error": str(exc)}
         rec.update(env, wall=time.monotonic() - t_rep, bootstrap="bootstrap" in methods)
@@ -281,6 +282,8 @@ def main(argv=None):
                     help="bootstrap only in every k-th replicate (the k-th, 2k-th...: it costs n-boot "
                          "refits)")
     ap.add_argument("--fit-timeout", type=float, default=60.0)
+    ap.add_argument("--ringing", default="off", choices=["off", "on", "auto"],
+                    help="the ringing option of every fit (identify.ringing; default off)")
     ap.add_argument("--seed0", type=int, default=0)
     ap.add_argument("--budget", type=float, default=0.0, help="stop after this many seconds")
     ap.add_argument("--out", default="benchmarks/results/study_identification.jsonl")

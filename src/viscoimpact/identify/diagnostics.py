@@ -40,7 +40,7 @@ import math
 import numpy as np
 from scipy.linalg import solve_toeplitz
 
-__all__ = ["ar_model", "ar_loglik", "sandwich", "hac", "fixed_b_quantile",
+__all__ = ["ar_model", "ar_loglik", "ar_criteria", "sandwich", "hac", "fixed_b_quantile",
            "residual_diagnostics"]
 
 #: Largest AR order tried.
@@ -382,3 +382,16 @@ def ar_loglik(r, segments=None, max_order=MAX_AR_ORDER):
         logdet += 2.0 * float(np.sum(np.log(np.diag(c[0]))))
     N = r.size
     return float(N * math.log(max(quad, 1e-300) / N) + logdet), int(phi.size)
+
+
+def ar_criteria(res):
+    """``aicc_ar``, ``bic_ar`` of a fit: the criteria of the exact Gaussian
+    likelihood of its residuals under their own AR(q) model (k = p + q
+    parameters), and ``ar_order`` q."""
+    N = res.ndata
+    if res._segments is None or N < 4:
+        return {"aicc_ar": res.aicc, "bic_ar": res.bic, "ar_order": 0}
+    m2ll, q = ar_loglik(res.residual, res._segments)
+    k = res.nvarys + q
+    aicc = m2ll + 2 * k + (2.0 * k * (k + 1) / (N - k - 1) if N > k + 1 else math.inf)
+    return {"aicc_ar": float(aicc), "bic_ar": float(m2ll + k * math.log(N)), "ar_order": q}

@@ -31,6 +31,8 @@ from .engine import (_batched_force, _covariance, _dfwd, _Engine, _FitStopped, _
                      _impacts, _kernel_force_rows, _limits, _Spec, _specs_for)
 from .families import family_of, guess
 from .inverse import _separation
+from .ringing import (RINGING_NAMES, _check_ringing, is_ringing, ringing_choice,
+                      ringing_specs_from, ringing_term, ringing_units)
 
 __all__ = ["FitResult", "fit"]
 
@@ -172,8 +174,9 @@ class FitResult(Display):
 
     @property
     def model_params(self):
-        """The model parameters only (no time shifts)."""
-        return {k: v for k, v in self.params.items() if not k.startswith("shift[")}
+        """The model parameters only (no time shifts, no ringing)."""
+        return {k: v for k, v in self.params.items()
+                if not k.startswith("shift[") and not is_ringing(k)}
 
     def report(self, min_correl=0.1):
         """An lmfit-style text report.
@@ -332,7 +335,7 @@ class FitResult(Display):
                          "at_bound": any(k in w_ and "bound" in w_ for w_ in self.warnings)})
         return pd.DataFrame(rows)
 
-    def predict(self, index=0, t=None, which="force"):
+    def predict(self, index=0, t=None, which="force", ringing=True):
         """The fitted model's history for trace ``index`` at times ``t`` [s] of
         that trace's time base (default its samples), including its time shift.
 
@@ -341,6 +344,8 @@ class FitResult(Display):
         index : int
         t : array_like, optional
         which : {"force", "displacement"}
+        ringing : bool, optional
+            Add the fitted ringing of the trace's force, if any (default True).
 
         Returns
         -------
@@ -359,6 +364,9 @@ class FitResult(Display):
         if on.any():
             h = r.force if which == "force" else r.displacement
             out[on] = np.asarray(h(tau[on]), float).reshape(-1)
+        keys = [f"{k}[{index}]" for k in RINGING_NAMES]
+        if ringing and which == "force" and all(k in self.params for k in keys):
+            out += ringing_term(t, s, *(self.params[k] for k in keys))
         return out
 
 
@@ -477,7 +485,7 @@ def _check_backend(backend):
 def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         separation="force", fit_shift=True, scale_covar=True, backend="scipy",
         max_nfev=None, timeout=None, intervals="covariance", level=0.95,
-        interval_options=None):
+        interval_options=None, ringing=False):
     r"""Fit a model to the force (and/or displacement) history of one or
     several traces.
 
@@ -531,6 +539,16 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         Passed to :meth:`FitResult.conf_interval` (``n_boot``, ``seed``,
         ``timeout``, ``steps``, ``estimator`` ("ar" or "hac": the covariance
         estimator)...).
+    ringing : bool or "auto", optional
+        Fit the sensor ringing of each trace's force as a nuisance term, a
+        damped oscillation from the contact start
+        (:mod:`~viscoimpact.identify.ringing`; parameters ``ringing_cos[j]``,
+        ``ringing_sin[j]`` [N], ``ringing_freq[j]`` [Hz], ``ringing_zeta[j]``).
+        The fit without it runs first and gives the starting values (the
+        ``timeout`` applies to each of the two fits).  ``"auto"``: keep the
+        ringing only where it lowers the AICc of the residuals' AR likelihood
+        (``diagnostics["ringing"]`` says which was kept and by how much).
+        Default False.
 
     Returns
     -------
@@ -550,6 +568,7 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
     _separation(separation)
     _check_backend(backend)
     method, level = _check_intervals(intervals, level)
+    ringing = _check_ringing(ringing, fit_on)
     if fit_on != "force":
         for i, d in enumerate(ds):
             if d.displacement is None:
@@ -570,9 +589,16 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
             tc = d.summary.get("duration", math.nan)
             lim = max(5.0 * d.dt, 0.25 * tc if math.isfinite(tc) else 0.0)
             specs.append(_Spec(f"shift[{j}]", "lin", 0.0, -lim, lim, True, "s", "shift", d.dt))
-    prob = _Problem(fam, ds, fit_on, separation)
+    plain = None
+    if ringing:
+        plain = fit(model, data, params=params, fixed=fixed, bounds=bounds, fit_on=fit_on,
+                    separation=separation, fit_shift=fit_shift, scale_covar=scale_covar,
+                    backend=backend, max_nfev=max_nfev, timeout=timeout)
+        specs = ringing_specs_from(plain, specs)
+    prob = _Problem(fam, ds, fit_on, separation, specs)
     eng = _Engine(specs, prob.evaluate, timeout)
     units = {f"shift[{j}]": "s" for j in range(len(ds))}
+    units.update(ringing_units(len(ds)))
     common = dict(ndata=prob.obs.size, labels=[d.label or f"trace {j}" for j, d in enumerate(ds)],
                   fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar, data=ds,
                   separation=separation, extra_units=units, problem=prob)
@@ -581,6 +607,8 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
     else:
         out = eng.run(max_nfev)
         res = _finish(fam, eng, *out, **common)
+    if plain is not None:
+        res = ringing_choice(plain, res, ringing)
     if method != "covariance" or level != 0.95 or (interval_options or {}).get("estimator"):
         res.conf_interval(method, level, **(interval_options or {}))
     return res
@@ -596,20 +624,26 @@ class _Problem:
     autocorrelation is measured.  ``with_obs`` gives the same problem on other
     observations (the bootstrap)."""
 
-    def __init__(self, fam, ds, fit_on, separation):
+    def __init__(self, fam, ds, fit_on, separation, specs=()):
         self.fam, self.ds, self.fit_on, self.separation = fam, ds, fit_on, separation
+        # the traces whose force carries a fitted ringing (identify.ringing)
+        self.ringing = sorted({int(s.name.rpartition("[")[2][:-1]) for s in specs
+                               if s.kind == "ringing"})
+        self.force_segments = {}
         self.m = np.array([d.m for d in ds])
         self.v0 = np.array([d.v0 for d in ds])
         self.g = np.array([d.g for d in ds])
         obs, wts, self.segments = [], [], []
         i0 = 0
-        for d in ds:
+        for j, d in enumerate(ds):
             parts = []
             if fit_on in ("force", "both"):
                 parts.append((d.force, 1.0 / d.sigma))
             if fit_on in ("displacement", "both"):
                 parts.append((d.displacement, 1.0 / d.sigma_displacement))
             for y, w in parts:
+                if y is d.force:
+                    self.force_segments[j] = slice(i0, i0 + y.size)
                 obs.append(y)
                 wts.append(np.full(y.size, w))
                 self.segments.append(slice(i0, i0 + y.size))
@@ -626,12 +660,21 @@ class _Problem:
 
     def predict_rows(self, rows):
         """Model predictions (natural units) of parameter rows, NaN rows where
-        the model cannot be evaluated."""
+        the model cannot be evaluated, with the fitted ringing."""
+        out = self._predict_model(rows)
+        for j in self.ringing:
+            seg, t = self.force_segments[j], self.ds[j].t
+            for b, r in enumerate(rows):
+                out[b, seg] += ringing_term(t, r.get(f"shift[{j}]", 0.0),
+                                            *(r[f"{k}[{j}]"] for k in RINGING_NAMES))
+        return out
+
+    def _predict_model(self, rows):
         # the compiled non-linear kernel: characteristics and histories of
         # every row in one call
         fast = _kernel_force_rows(self.fam, rows, self.ds, self.separation, self.fit_on)
         if fast is not None:
-            return fast
+            return np.array(fast, float)
         names_m = self.fam.names
         keys = [tuple(r[n] for n in names_m) for r in rows]
         uniq = list(dict.fromkeys(keys))
@@ -644,7 +687,7 @@ class _Problem:
                                   [[r.get(f"shift[{j}]", 0.0) for j in range(len(self.ds))]
                                    for r in rows], self.ds)
             if fast is not None:
-                return fast
+                return np.array(fast, float)
         out = np.empty((len(rows), self.obs.size))
         for b, (r, k) in enumerate(zip(rows, keys)):
             row = byk[k]

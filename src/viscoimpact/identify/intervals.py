@@ -73,7 +73,8 @@ def _nat(res, k, u):
         return float(s.lo)
     if u >= eng.ub[k] and math.isfinite(s.hi):
         return float(s.hi)
-    return float(s.scale * _fwd(s.transform, u))
+    with np.errstate(over="ignore"):     # an endpoint beyond exp's range is inf
+        return float(s.scale * _fwd(s.transform, u))
 
 
 def _quantile(level, dof):

@@ -121,7 +121,8 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
               level: float = 0.95, n_boot: int = 100, fit_timeout: float = 60.0,
               select_options: Mapping[str, Any] | None = None,
               estimators: Sequence[str] = ("ar", "hac"),
-              interval_timeout: float | None = None) -> dict[str, Any]:
+              interval_timeout: float | None = None,
+              ringing: bool | str = False) -> dict[str, Any]:
     """One replicate of the recovery study.
 
     Parameters
@@ -147,6 +148,9 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     estimators : sequence of str, optional
         Covariance estimators (``"ar"``, ``"hac"``) each method is evaluated
         with, on the same fit: keys ``method`` (``"ar"``) and ``method_hac``.
+    ringing : bool or "auto", optional
+        The ``ringing`` option of every fit (:func:`fit`: the sensor ringing
+        fitted as a nuisance term).
 
     Returns
     -------
@@ -168,7 +172,7 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     res = None
     if models is not None:
         sel = select(an, models, linearity=False, timeout=fit_timeout * 8,
-                     **(select_options or {}))
+                     **{"ringing": ringing, **(select_options or {})})
         picks = {c: _pick(sel.ranking, c) for c in ("aicc", "aicc_raw", "aicc_ar", "bic_ar")}
         picks["aicc"] = sel.best
         best_raw = picks["aicc_raw"]
@@ -188,8 +192,9 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         out["seconds"]["select"] = time.monotonic() - t0
     if res is None:
         t0 = time.monotonic()
-        res = fit(family, an, timeout=fit_timeout)
+        res = fit(family, an, timeout=fit_timeout, ringing=ringing)
         out["seconds"]["fit"] = time.monotonic() - t0
+    out["ringing"] = res.diagnostics.get("ringing")
     out.update(redchi=res.redchi, rho1=res.diagnostics["rho1"], n_eff=res.diagnostics["n_eff"],
                fitted={k: res.params[k] for k in truth}, success=bool(res.success))
     out["hac"] = {k: v for k, v in res.diagnostics.get("hac", {}).items() if k != "inflation"}

@@ -40,6 +40,7 @@ import numpy as np
 
 from .._validate import as_param
 from .data import TraceData, _as_datasets
+from .diagnostics import ar_criteria
 from .families import FAMILIES, family_of
 from .fitting import fit
 
@@ -224,20 +225,7 @@ def _row(name, fam, r):
             "rho1": dg.get("rho1", math.nan), "durbin_watson": dg.get("durbin_watson", math.nan),
             "n_eff": dg.get("n_eff", math.nan), "success": bool(r.success),
             "flags": sorted({f"{k}: {v[0]}" for k, v in r.flags.items()}),
-            **_ar_criteria(r)}
-
-
-def _ar_criteria(r):
-    """``aicc_ar``, ``bic_ar``: the criteria of the exact Gaussian likelihood of the
-    residuals under their own AR(q) model (k = p + q parameters)."""
-    from .diagnostics import ar_loglik
-    N = r.ndata
-    if r._segments is None or N < 4:
-        return {"aicc_ar": r.aicc, "bic_ar": r.bic, "ar_order": 0}
-    m2ll, q = ar_loglik(r.residual, r._segments)
-    k = r.nvarys + q
-    aicc = m2ll + 2 * k + (2.0 * k * (k + 1) / (N - k - 1) if N > k + 1 else math.inf)
-    return {"aicc_ar": float(aicc), "bic_ar": float(m2ll + k * math.log(N)), "ar_order": q}
+            **ar_criteria(r)}
 
 
 def _criteria(rows, N, n_eff):
