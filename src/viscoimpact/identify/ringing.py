@@ -193,14 +193,29 @@ def ringing_specs_from(plain, specs):
     return out
 
 
+#: Evidence [AICc units] the ringing must add to be kept by ``ringing="auto"``.
+EVIDENCE = 10.0
+
+
 def ringing_choice(plain, res, mode):
     """The fit to report: ``res`` (with ringing) where ``mode`` is True, or
-    where it lowers the AR-likelihood AICc of ``plain`` (``mode="auto"``);
-    ``diagnostics["ringing"]`` of the result says which and why."""
+    (``mode="auto"``) where it lowers the AICc of ``plain`` by more than
+    :data:`EVIDENCE` on the likelihood of independent residuals or on that of
+    their AR model; ``diagnostics["ringing"]`` of the result says which and why.
+
+    Why 10, not 0: the frequency is searched over a band, so the ringing fits
+    white noise better than its four parameters suggest (a look-elsewhere
+    effect): with a threshold of 0 it was kept on 50 % of the white-noise
+    traces of the recovery study (39 of them, 4 families), with 10 on none,
+    while it was found on 35 of the 37 ringing ones (docs/identification.md
+    section 8).  Why either likelihood: an AR(2--3) model of the residuals
+    follows a damped oscillation, so the AR likelihood alone can miss a
+    ringing that the fit removes (Hunt--Crossley seed 3004 of the study:
+    reduced chi-square 4.68 -> 0.94 while the AR criterion rose by 8.2).
+    """
     from .diagnostics import ar_criteria
-    a0 = ar_criteria(plain)["aicc_ar"]
-    a1 = ar_criteria(res)["aicc_ar"]
-    delta = float(a1 - a0)
+    delta_ar = float(ar_criteria(res)["aicc_ar"] - ar_criteria(plain)["aicc_ar"])
+    delta_raw = float(res.aicc - plain.aicc)
     traces = {}
     for j in range(len(res._data or [])):
         keys = [f"{k}[{j}]" for k in RINGING_NAMES]
@@ -208,16 +223,18 @@ def ringing_choice(plain, res, mode):
             a, b, f, z = (res.params[k] for k in keys)
             traces[j] = {"amplitude": float(math.hypot(a, b)), "freq": float(f),
                          "zeta": float(z)}
-    keep = mode is True or (math.isfinite(delta) and delta < 0 and bool(traces)
+    best = min(delta_raw, delta_ar)
+    keep = mode is True or (math.isfinite(best) and best < -EVIDENCE and bool(traces)
                             and (res.success or not plain.success))
     info = {"mode": "auto" if mode == "auto" else "on", "fitted": bool(keep),
-            "delta_aicc_ar": delta, "traces": traces if keep else {}}
+            "delta_aicc": delta_raw, "delta_aicc_ar": delta_ar,
+            "traces": traces if keep else {}}
+    what = f"AICc {delta_raw:+.4g}, AICc of the AR likelihood {delta_ar:+.4g}"
     if keep:
-        info["reason"] = (f"ringing fitted: AICc (AR likelihood) {delta:+.4g} against the fit "
-                          f"without it")
+        info["reason"] = f"ringing fitted: {what} against the fit without it"
         res.diagnostics["ringing"] = info
         return res
-    info["reason"] = (f"ringing not kept: it changes the AICc (AR likelihood) by {delta:+.4g}"
-                      if math.isfinite(delta) else "ringing not kept: its fit failed")
+    info["reason"] = (f"ringing not kept: {what} (kept below -{EVIDENCE:g})"
+                      if math.isfinite(best) else "ringing not kept: its fit failed")
     plain.diagnostics["ringing"] = info
     return plain

@@ -1,0 +1,130 @@
+"""The sensor ringing fitted as a nuisance term (identify.ringing).
+
+The ringing term is held to a numerical integration of the damped sensor mode
+it stands for; the fits with it to synthetic traces whose ringing and model are
+known (identify.recovery: a damped 2.5--4 kHz mode from the contact start plus
+AR(1) noise, the level of real records).  Coverage over many replicates is the
+study of benchmarks/study_identification.py (docs/identification.md section 8);
+here a seeded slice.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from viscoimpact import identify
+from viscoimpact.identify import recovery
+from viscoimpact.identify.ringing import (ZETA_BOUNDS, ringing_bounds, ringing_start,
+                                          ringing_term)
+
+
+@pytest.mark.parametrize("a, b, f, zeta", [(3.0, -2.0, 3200.0, 0.05), (0.0, 1.5, 800.0, 0.4),
+                                           (-1.0, 0.0, 12e3, 0.002)])
+def test_ringing_term_is_the_free_response_of_a_damped_mode(a, b, f, zeta):
+    """x'' + 2 zeta w x' + w^2 x = 0 from x(0) = a, x'(0) = -zeta w a + w_d b
+    (DOP853, rtol 1e-12), started at the shift; zero before it."""
+    w = 2 * math.pi * f
+    wd = w * math.sqrt(1 - zeta ** 2)
+    shift = 1.3e-4
+    t = np.linspace(0.0, 6.0 / f, 400) + 1e-5
+    sol = solve_ivp(lambda _, y: [y[1], -2 * zeta * w * y[1] - w * w * y[0]],
+                    (0.0, t[-1] - shift), [a, -zeta * w * a + wd * b], method="DOP853",
+                    rtol=1e-12, atol=1e-14 * max(abs(a), abs(b)), dense_output=True)
+    on = t > shift
+    expect = np.where(on, sol.sol(np.clip(t - shift, 0, None))[0], 0.0)
+    got = ringing_term(t, shift, a, b, f, zeta)
+    assert np.max(np.abs(got - expect)) < 1e-9 * max(abs(a), abs(b))
+    assert np.all(got[~on] == 0.0)
+
+
+def test_ringing_start_finds_a_clean_mode_on_its_grid():
+    f, zeta = 3300.0, 0.05
+    t = np.arange(60) / 50e3
+    y = ringing_term(t, 0.0, 2.0, -5.0, f, zeta)
+    band = ringing_bounds(1.0e-3, 1 / 50e3)
+    assert band == pytest.approx((1500.0, 22500.0))
+    a, b, f0, z0 = ringing_start(t, y, 0.0, band)
+    step = (band[1] / band[0]) ** (1 / 159)          # the grid's frequency ratio
+    assert abs(math.log(f0 / f)) <= math.log(step)
+    assert z0 in (0.01, 0.03, 0.1, 0.3)
+    assert math.hypot(a, b) == pytest.approx(math.hypot(2.0, -5.0), rel=0.3)
+
+
+def test_ringing_bounds_empty_for_a_contact_of_too_few_samples():
+    # a contact of 3 samples cannot hold an oscillation faster than its own shape
+    assert ringing_bounds(3 / 50e3, 1 / 50e3) is None
+
+
+@pytest.mark.parametrize("family", ["hunt-crossley", "standard-solid"])
+def test_fit_with_ringing_recovers_the_model_and_the_mode(family):
+    """Seed 3001 (as the study): without the ringing term the Hunt-Crossley K is
+    off by 50x and n by 18 % and their intervals miss the truth; with it every
+    parameter is within its 95 % interval, the frequency within 10 % of the
+    mode's 2.5--4 kHz, and the residuals carry less correlation (the ringing
+    dominated their lag-1 autocorrelation of ~0.8)."""
+    an, truth = recovery.synthetic_analysis(family, "ringing", 3001)
+    plain = identify.fit(family, an)
+    res = identify.fit(family, an, ringing=True)
+    assert res.redchi < 0.25 * plain.redchi
+    for k, v in truth.items():
+        lo, hi = res.intervals[k]
+        assert lo <= v <= hi, (k, v, lo, hi)
+    f = res.params["ringing_freq[0]"]
+    assert 2.5e3 * 0.9 < f < 4e3 * 1.1
+    assert ZETA_BOUNDS[0] < res.params["ringing_zeta[0]"] < 0.2
+    assert res.diagnostics["rho1"] < plain.diagnostics["rho1"] - 0.3
+    assert res.diagnostics["n_eff"] > 2 * plain.diagnostics["n_eff"]
+    assert set(res.model_params) == set(truth)
+    info = res.diagnostics["ringing"]
+    assert info["mode"] == "on" and info["fitted"] and info["delta_aicc_ar"] < -10
+    # predict() adds the fitted ringing to the model's force; ringing=False leaves it out
+    d = res._data[0]
+    with_r, without = res.predict(0), res.predict(0, ringing=False)
+    expect = ringing_term(d.t, res.params["shift[0]"],
+                          *(res.params[f"{k}[0]"] for k in
+                            ("ringing_cos", "ringing_sin", "ringing_freq", "ringing_zeta")))
+    np.testing.assert_allclose(with_r - without, expect, atol=1e-12 * np.max(np.abs(d.force)))
+    if family == "hunt-crossley":
+        assert not all(plain.intervals[k][0] <= v <= plain.intervals[k][1]
+                       for k, v in truth.items())
+
+
+def test_auto_keeps_no_ringing_on_white_noise_and_says_why():
+    an, truth = recovery.synthetic_analysis("standard-solid", "white", 3001)
+    res = identify.fit("standard-solid", an, ringing="auto")
+    info = res.diagnostics["ringing"]
+    # the ringing lowers the AICc by 2.9 here (a frequency searched over a band fits
+    # white noise too): below the evidence of 10 that "auto" asks for
+    assert info["mode"] == "auto" and not info["fitted"]
+    assert -10 < min(info["delta_aicc"], info["delta_aicc_ar"]) < 0
+    assert "not kept" in info["reason"]
+    assert not any(k.startswith("ringing") for k in res.params)
+
+
+def test_select_with_ringing_fits_it_for_every_family():
+    """Seed 3002: the ringing is kept for each candidate, the standard solid is
+    named, and its reduced chi-square falls to the AR noise's level."""
+    an, _ = recovery.synthetic_analysis("standard-solid", "ringing", 3002)
+    models = ["kelvin-voigt", "maxwell", "standard-solid"]
+    plain = identify.select(an, models, linearity=False)
+    sel = identify.select(an, models, linearity=False, ringing="auto")
+    assert sel.best == "standard-solid"
+    assert all(sel.fits[m].diagnostics["ringing"]["fitted"] for m in models)
+    assert sel.fits["standard-solid"].redchi < 0.25 * plain.fits["standard-solid"].redchi
+
+
+@pytest.mark.parametrize("bad", ["yes", 1.5, None])
+def test_bad_ringing_option_is_a_value_error_naming_it(bad):
+    an, _ = recovery.synthetic_analysis("kelvin-voigt", "white", 1, params={"k": 3e5, "b": 20.0})
+    with pytest.raises(ValueError, match="ringing must be True, False or 'auto'"):
+        identify.fit("kelvin-voigt", an, ringing=bad)
+
+
+def test_ringing_needs_the_force_fitted():
+    an, _ = recovery.synthetic_analysis("kelvin-voigt", "white", 1, params={"k": 3e5, "b": 20.0})
+    with pytest.raises(ValueError, match="ringing=True needs the force fitted"):
+        identify.fit("kelvin-voigt", an, ringing=True, fit_on="displacement")
+    res = identify.fit("kelvin-voigt", an, ringing="auto", fit_on="displacement")
+    assert "ringing" not in res.diagnostics
