@@ -161,7 +161,10 @@ def test_fix_applies_to_the_models_that_have_the_parameter(traces, capsys):
                           "hunt-crossley,kelvin-voigt", "--fix", "n=3"])
     rows = {r["model"]: r for r in o["ranking"]}
     assert rows["hunt-crossley"]["params"]["n"] == 3.0 and rows["hunt-crossley"]["nvarys"] == 3
-    assert rows["kelvin-voigt"]["nvarys"] == 3
+    # k, b and the time shift, and the four of the ringing term where it was kept (the
+    # wrong model's misfit can look like one)
+    kv = rows["kelvin-voigt"]
+    assert kv["nvarys"] == 3 + (4 if kv["ringing"] else 0) and "n" not in kv["params"]
     assert o["best"] == "hunt-crossley" and "n" not in o["intervals"]
 
 

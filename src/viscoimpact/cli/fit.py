@@ -43,6 +43,12 @@ models: kelvin-voigt, maxwell, standard-solid, hertz, hunt-crossley,
   verdict; the model named is the best one, or a simpler one nested in it
   within 2 (the reason says which and why).
 
+sensor ringing (--ringing auto|on|off): the damped oscillation of a few kHz that
+  the contact excites in the sensor is fitted as a nuisance term of each file
+  (ringing_cos, ringing_sin [N], ringing_freq [Hz], ringing_zeta), so that the
+  residuals are noise; auto (default) keeps it where it lowers the AICc by more
+  than 10 (docs/identification.md).
+
 parameters (repeatable; values in SI units, or with a unit: "3e6 N/m"):
   --fix NAME=VALUE    hold a parameter at a value (not fitted)
   --bounds NAME=LO:HI search it between LO and HI
@@ -121,6 +127,10 @@ def add_parser(subparsers):
     m.add_argument("--window", type=named_arg("window", "s"), nargs=2, default=None,
                    metavar=("T0", "T1"),
                    help="analyse and fit the samples between T0 and T1 [s] of each file")
+    m.add_argument("--ringing", choices=("auto", "on", "off"), default="auto",
+                   help="fit the sensor ringing of each file's force as a nuisance term (a "
+                        "damped mode from the contact start): auto (default) keeps it where "
+                        "it lowers the AICc by more than 10, on always, off never")
     m.add_argument("--linearity", action="store_true",
                    help="also test one model for all files against one per file (with "
                         "several models: made for the best linear one whenever there are "
@@ -228,7 +238,8 @@ def run(args, stdout):
     n = len(analyses)
     opts = dict(fit_on=args.fit_on, separation=args.separation, fixed=fixed or None,
                 bounds=bounds or None, params=start or None, intervals=args.interval,
-                level=args.level, interval_options=_interval_options(args))
+                level=args.level, interval_options=_interval_options(args),
+                ringing={"auto": "auto", "on": True, "off": False}[args.ringing])
     if mode == "single":
         # --timeout is the budget of the command: with --linearity it is shared by the
         # joint fit and the n separate ones (each stops after its share)

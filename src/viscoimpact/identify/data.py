@@ -54,6 +54,10 @@ class TraceData:
     v0_sd : float
         Standard uncertainty of ``v0`` [m/s] (0: exact); with a non-zero value
         the fit's intervals include its propagation (``v0`` stays fixed).
+    baseline_noise : ndarray or None
+        The record's noise before the impact, as a force [N] (baseline
+        removed): the intervals of a fit also use its autocorrelation, which
+        the fitted model cannot absorb (:mod:`~viscoimpact.identify.intervals`).
     """
 
     t: np.ndarray
@@ -69,6 +73,7 @@ class TraceData:
     label: str = ""
     dt: float = 0.0
     v0_sd: float = 0.0
+    baseline_noise: np.ndarray | None = None
 
     def __post_init__(self):
         self.t = np.asarray(as_param(self.t, "t", positive=False, unit="s"), float)
@@ -86,6 +91,9 @@ class TraceData:
         self.v0_sd = float(as_param(self.v0_sd, "v0_sd", allow_zero=True, unit="m/s"))
         if not self.dt:
             self.dt = float(np.median(np.diff(self.t)))
+        if self.baseline_noise is not None:
+            b = np.asarray(self.baseline_noise, float).reshape(-1)
+            self.baseline_noise = b if b.size >= 8 and np.all(np.isfinite(b)) else None
         if not self.summary:
             self.summary = _crude_summary(self.t, self.force, self.m, self.v0, self.g)
 
@@ -111,7 +119,8 @@ class TraceData:
                    analysis.g, sigma, analysis.t, analysis.displacement, sx, summ,
                    label or (f"h0={analysis.h0 * 1e3:.4g} mm" if math.isfinite(analysis.h0)
                              else f"v0={analysis.v0:.4g} m/s"), analysis.dt,
-                   _finite_or_zero(getattr(analysis, "v0_sd", 0.0)))
+                   _finite_or_zero(getattr(analysis, "v0_sd", 0.0)),
+                   getattr(analysis, "baseline_force", None))
 
 
 def _finite_or_zero(x):

@@ -150,6 +150,7 @@ def _covariance_part(res, estimator=None):
             fac = (N - p) / max(N - absorbed, 0.2 * N)
             cov = cov * fac
             dg["variance_correction"] = float(fac)
+        cov = _with_baseline(res, cov, white, dg)
         covs["ar"] = cov
         if res._segments is not None and res.residual.size > p:
             ch, info = hac(res._J, res.residual, res._segments)
@@ -192,6 +193,64 @@ def _covariance_part(res, estimator=None):
     res._cov_alt = covs
     res._cov_eff = covs[estimator]
     res.diagnostics = dg
+
+
+def _baseline_model(res):
+    """The AR model of the noise before the impact of every trace of the fit
+    (weighted like the residuals), or None: the traces' ``baseline_noise``."""
+    from .diagnostics import ar_model
+    ds = res._data or []
+    parts = [np.asarray(d.baseline_noise, float) / d.sigma for d in ds
+             if getattr(d, "baseline_noise", None) is not None]
+    if len(parts) != len(ds) or not parts:
+        return None
+    segs, i0 = [], 0
+    for b in parts:
+        segs.append(slice(i0, i0 + b.size))
+        i0 += b.size
+    x = np.concatenate(parts)
+    x = x - np.concatenate([np.full(b.size, b.mean()) for b in parts])
+    return ar_model(x, segs)
+
+
+def _with_baseline(res, cov, white, dg):
+    r"""The AR sandwich ``cov`` with each variance raised to the one under the
+    noise measured before the impact, where that is wider.
+
+    The AR model of the residuals is biased towards white noise when the fit
+    absorbs part of the noise's slow content (a flexible model, a fitted
+    ringing: on the recovery study's AR(1) noise of lag-1 0.7 the residuals
+    of a fit with ringing showed 0.07--0.3).  The noise before the impact has
+    not been fitted: its AR model gives the sandwich :math:`A J^T\Sigma_b J A`
+    with :math:`\Sigma_b` its autocovariance (in the units of the weights),
+    the covariance of the least-squares estimate under that noise.  The
+    inflations, :math:`N_\mathrm{eff}` and the degrees of freedom follow the
+    raised variances (``diagnostics["baseline_noise"]``)."""
+    from .diagnostics import _segments, ar_autocorr, sandwich
+    ar = _baseline_model(res)
+    if ar is None or res._segments is None or not ar["gamma0"] > 0:
+        return cov
+    segs = _segments(res.residual.size, res._segments)
+    longest = max(s.stop - s.start for s in segs)
+    from .diagnostics import _n_lags
+    rho = ar_autocorr(ar["phi"], _n_lags(ar["phi"], longest))
+    cov_b, _ = sandwich(res._J, segs, rho, ar["gamma0"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.sqrt(np.diag(cov_b) / np.diag(cov))
+    d = np.where(np.isfinite(d) & (d > 1.0), d, 1.0)
+    dg["baseline_noise"] = {"order": ar["order"], "rho1": ar["rho1"],
+                            "variance": float(ar["gamma0"]),
+                            "factor": [float(x) for x in d]}
+    if np.all(d == 1.0):
+        return cov
+    # the inflation over the white covariance s A (s = the scale of the residuals)
+    d_w = np.diag(white)
+    infl = [float(x) * float(di) ** 2 for x, di in zip(dg["inflation"], d)]
+    dg["inflation"] = infl
+    N = res.ndata
+    gm = float(np.exp(np.mean(np.log(np.maximum(infl, 1e-300))))) if infl else 1.0
+    dg["n_eff"] = float(min(N, N / gm)) if gm > 0 and np.all(d_w > 0) else dg["n_eff"]
+    return cov * np.outer(d, d)
 
 
 def _scale(res, level):

@@ -208,6 +208,9 @@ def linearity_test(data: Sequence[Any], model: Any = "kelvin-voigt", *, alpha: f
     # the per-trace fits give chi-squares and parameters: no costly intervals
     plain = {k: v for k, v in fit_options.items()
              if k not in ("intervals", "level", "interval_options")}
+    if plain.get("ringing"):
+        # nested models: each trace's fit has the ringing where the joint fit has it
+        plain["ringing"] = bool(joint.diagnostics.get("ringing", {}).get("fitted"))
     sep = [fit(model, [d], **plain) for d in ds]
     chi_j = joint.chisqr
     chi_s = sum(f.chisqr for f in sep)

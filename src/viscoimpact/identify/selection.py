@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import as_param
-from .data import TraceData, _as_datasets
+from .data import _as_datasets
 from .diagnostics import ar_criteria
 from .families import FAMILIES, family_of
 from .fitting import fit
@@ -182,12 +182,8 @@ class Selection(Display):
 
 
 def _with_gravity(ds, g):
-    out = []
-    for d in ds:
-        e = TraceData(d.t, d.force, d.m, d.v0, g, d.sigma, d.displacement_t, d.displacement,
-                      d.sigma_displacement, dict(d.summary), d.label, d.dt)
-        out.append(e)
-    return out
+    import dataclasses
+    return [dataclasses.replace(d, g=g, summary=dict(d.summary)) for d in ds]
 
 
 def _candidates(models, ds, g):
@@ -224,6 +220,7 @@ def _row(name, fam, r):
             "redchi": r.redchi, "aic_raw": r.aic, "aicc_raw": r.aicc, "bic_raw": r.bic,
             "rho1": dg.get("rho1", math.nan), "durbin_watson": dg.get("durbin_watson", math.nan),
             "n_eff": dg.get("n_eff", math.nan), "success": bool(r.success),
+            "ringing": bool(dg.get("ringing", {}).get("fitted", False)),
             "flags": sorted({f"{k}: {v[0]}" for k, v in r.flags.items()}),
             **ar_criteria(r)}
 

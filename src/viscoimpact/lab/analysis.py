@@ -251,6 +251,10 @@ class TraceAnalysis(Display):
         What :func:`~viscoimpact.lab.plausibility.check_plausibility` found.
     plausible : bool
         No check of level ``"error"`` fired.
+    baseline_force : ndarray
+        The record before the impact (the baseline's samples), as a force [N]
+        with the baseline removed: the noise whose autocorrelation the
+        intervals of a fit use (:mod:`viscoimpact.identify.intervals`).
     """
 
     kind: str
@@ -316,9 +320,10 @@ class TraceAnalysis(Display):
     opposite_peak: float = math.nan
     checks: list = field(default_factory=list)
     plausible: bool = True
+    baseline_force: np.ndarray | None = field(default=None, repr=False)
 
     _ARRAYS = ("t", "force", "acceleration", "velocity", "displacement", "window_time",
-               "window_force", "specimen")
+               "window_force", "specimen", "baseline_force")
 
     @property
     def stress(self):
@@ -741,6 +746,7 @@ def _analyze(t, s, *, kind, m, v0, h0, g, v0_sd, specimen, polarity, baseline, o
         n_contact=int(inside.size), dt=dt, uncertainty=unc, warnings=warnings,
         t=tg, force=Fg, acceleration=ag, velocity=vg, displacement=xg,
         window_time=tr[win] - ts, window_force=F_all[win], specimen=specimen,
+        baseline_force=np.array(F_all[:int(d.n_base)], float),
         v0_sd=v0_sd, polarity=polarity, metrics=lab, uncertainty_budget=budget, v0_sensitivity=sens,
         unseen_start=float(unseen[0]) if start.kind == "smooth" else 0.0,
         unseen_end=float(unseen[1]) if end.kind == "smooth" else 0.0,
