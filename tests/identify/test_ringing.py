@@ -85,7 +85,7 @@ def test_fit_with_ringing_recovers_the_model_and_the_mode(family):
     # predict() adds the fitted ringing to the model's force; ringing=False leaves it out
     d = res._data[0]
     with_r, without = res.predict(0), res.predict(0, ringing=False)
-    expect = ringing_term(d.t, res.params["shift[0]"],
+    expect = ringing_term(d.t, res._problem.origins[0],
                           *(res.params[f"{k}[0]"] for k in
                             ("ringing_cos", "ringing_sin", "ringing_freq", "ringing_zeta")))
     np.testing.assert_allclose(with_r - without, expect, atol=1e-12 * np.max(np.abs(d.force)))
@@ -135,3 +135,19 @@ def test_ringing_needs_the_force_fitted():
         identify.fit("kelvin-voigt", an, ringing=True, fit_on="displacement")
     res = identify.fit("kelvin-voigt", an, ringing="auto", fit_on="displacement")
     assert "ringing" not in res.diagnostics
+
+
+def test_the_ringing_start_is_held_so_the_shift_is_not_stuck_at_whole_samples():
+    """Hunt-Crossley seed 5001 of the study: with the ringing started at the moving
+    model start the fit stuck at a shift of exactly -4 samples, n = 3.57 with a 95 %
+    interval of +-0.05 (truth 3).  Held starts: the shift is not a whole number of
+    samples, and the interval of n is honest and covers the truth."""
+    an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 5001)
+    res = identify.fit("hunt-crossley", an, ringing=True)
+    d = res._data[0]
+    k = res.params["shift[0]"] / d.dt
+    assert abs(k - round(k)) > 1e-3
+    lo, hi = res.intervals["n"]
+    assert lo <= truth["n"] <= hi and hi - lo > 0.3
+    # the start of the second fit is the first fit's model start, not the detected one
+    assert res._problem.origins[0] != 0.0

@@ -31,8 +31,8 @@ from .engine import (_batched_force, _covariance, _dfwd, _Engine, _FitStopped, _
                      _impacts, _kernel_force_rows, _limits, _Spec, _specs_for)
 from .families import family_of, guess
 from .inverse import _separation
-from .ringing import (RINGING_NAMES, _check_ringing, is_ringing, ringing_choice,
-                      ringing_specs_from, ringing_term, ringing_units)
+from .ringing import (RINGING_NAMES, _check_ringing, is_ringing, restart_specs,
+                      ringing_choice, ringing_specs_from, ringing_term, ringing_units)
 
 __all__ = ["FitResult", "fit"]
 
@@ -366,7 +366,8 @@ class FitResult(Display):
             out[on] = np.asarray(h(tau[on]), float).reshape(-1)
         keys = [f"{k}[{index}]" for k in RINGING_NAMES]
         if ringing and which == "force" and all(k in self.params for k in keys):
-            out += ringing_term(t, s, *(self.params[k] for k in keys))
+            origin = getattr(self._problem, "origins", {}).get(index, s)
+            out += ringing_term(t, origin, *(self.params[k] for k in keys))
         return out
 
 
@@ -595,18 +596,26 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
                     separation=separation, fit_shift=fit_shift, scale_covar=scale_covar,
                     backend=backend, max_nfev=max_nfev, timeout=timeout)
         specs = ringing_specs_from(plain, specs)
-    prob = _Problem(fam, ds, fit_on, separation, specs)
-    eng = _Engine(specs, prob.evaluate, timeout)
+    origins = {j: plain.params.get(f"shift[{j}]", 0.0) for j in range(len(ds))} if plain else {}
     units = {f"shift[{j}]": "s" for j in range(len(ds))}
     units.update(ringing_units(len(ds)))
-    common = dict(ndata=prob.obs.size, labels=[d.label or f"trace {j}" for j, d in enumerate(ds)],
-                  fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar, data=ds,
-                  separation=separation, extra_units=units, problem=prob)
-    if backend == "lmfit":
-        res = _run_lmfit(fam, eng, common, max_nfev)
-    else:
-        out = eng.run(max_nfev)
-        res = _finish(fam, eng, *out, **common)
+    # with ringing: a second fit with the ringing started at the first one's model start
+    # (the start is held in each fit: a moving one makes the least squares jump)
+    for stage in range(2 if plain is not None else 1):
+        if stage:
+            origins = {j: res.params.get(f"shift[{j}]", 0.0) for j in range(len(ds))}
+            specs = restart_specs(res, specs)
+        prob = _Problem(fam, ds, fit_on, separation, specs, origins)
+        eng = _Engine(specs, prob.evaluate, timeout)
+        common = dict(ndata=prob.obs.size,
+                      labels=[d.label or f"trace {j}" for j, d in enumerate(ds)],
+                      fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar, data=ds,
+                      separation=separation, extra_units=units, problem=prob)
+        if backend == "lmfit":
+            res = _run_lmfit(fam, eng, common, max_nfev)
+        else:
+            out = eng.run(max_nfev)
+            res = _finish(fam, eng, *out, **common)
     if plain is not None:
         res = ringing_choice(plain, res, ringing)
     if method != "covariance" or level != 0.95 or (interval_options or {}).get("estimator"):
@@ -624,12 +633,13 @@ class _Problem:
     autocorrelation is measured.  ``with_obs`` gives the same problem on other
     observations (the bootstrap)."""
 
-    def __init__(self, fam, ds, fit_on, separation, specs=()):
+    def __init__(self, fam, ds, fit_on, separation, specs=(), origins=None):
         self.fam, self.ds, self.fit_on, self.separation = fam, ds, fit_on, separation
         # the traces whose force carries a fitted ringing (identify.ringing)
         self.ringing = sorted({int(s.name.rpartition("[")[2][:-1]) for s in specs
                                if s.kind == "ringing"})
         self.force_segments = {}
+        self.origins = dict(origins or {})      # start of each trace's ringing [s]
         self.m = np.array([d.m for d in ds])
         self.v0 = np.array([d.v0 for d in ds])
         self.g = np.array([d.g for d in ds])
@@ -665,7 +675,7 @@ class _Problem:
         for j in self.ringing:
             seg, t = self.force_segments[j], self.ds[j].t
             for b, r in enumerate(rows):
-                out[b, seg] += ringing_term(t, r.get(f"shift[{j}]", 0.0),
+                out[b, seg] += ringing_term(t, self.origins.get(j, 0.0),
                                             *(r[f"{k}[{j}]"] for k in RINGING_NAMES))
         return out
 

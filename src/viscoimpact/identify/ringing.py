@@ -8,8 +8,8 @@ correlated, non-stationary error: the covariance corrections of
 :mod:`~viscoimpact.identify.intervals` treat it as stationary and the
 smooth-onset laws trade their exponent against it (docs/identification.md §6).
 Fitted as part of the model it leaves white (or AR) residuals.  Per trace
-:math:`j`, with :math:`\tau = t - s_j` the time since the model's contact
-start,
+:math:`j`, with :math:`\tau = t - t_j` the time since the ringing's start
+:math:`t_j`,
 
 .. math::
 
@@ -19,7 +19,24 @@ start,
 
 the free response of a lightly damped second-order sensor mode started at the
 contact (:math:`H` the unit step; :math:`a_j \ne 0` is a mode already moving
-when the contact starts, as after a ringing excited at the first touch).  Its
+when the contact starts, as after a ringing excited at the first touch).
+
+The start :math:`t_j` is held in each fit: the model's contact start (its
+fitted ``shift[j]``) of the fit without ringing, then, in a second fit, that of
+the first fit with ringing.  Measured on the recovery study's Hunt--Crossley
+traces with ringing (30 seeds from 5000; z = error / stated standard error of
+n on the fit's internal scale):
+
+* a start that moves with the shift makes the least squares jump wherever it
+  crosses a sample: the fit stuck at whole samples of shift, with far too
+  small a standard error of the shift and, through it, of the exponent
+  (seeds 5001, 5012, 5024: n = 3.57, 2.71, 2.69 with 95 % intervals of
+  +-0.05, truth 3; sd of z 6.6);
+* the detected contact start (the trace's origin) as the start: a smooth onset
+  is detected samples late and the first swings of the ringing go to the
+  model's onset: n low by 0.8 standard errors on average (mean z -0.83);
+* held at the model's start (this): mean z 0.14, sd of z 1.8 (the remaining
+  shortfall of the Hunt--Crossley coverage, docs/identification.md section 8).  Its
 parameters are ``ringing_cos[j]``, ``ringing_sin[j]`` [N], ``ringing_freq[j]``
 [Hz] and ``ringing_zeta[j]`` [-].
 
@@ -65,7 +82,8 @@ def ringing_bounds(tc, dt):
 
 
 def ringing_term(t, shift, a, b, f, zeta):
-    """The ringing of one trace at times ``t`` [s] (see the module docstring)."""
+    """The ringing of one trace at times ``t`` [s], started at ``shift`` [s]
+    (see the module docstring)."""
     tau = np.asarray(t, float) - shift
     out = np.zeros(tau.shape)
     on = tau > 0
@@ -86,7 +104,7 @@ def ringing_start(t, resid, shift, band, n_freq=160, zetas=(0.01, 0.03, 0.1, 0.3
         Sample times [s] and the residuals (data - model) [N] of the fit
         without ringing.
     shift : float
-        That fit's time shift [s].
+        That fit's time shift [s] (the start of the ringing).
     band : (float, float)
         Frequency bounds [Hz] (:func:`ringing_bounds`).
 
@@ -195,6 +213,14 @@ def ringing_specs_from(plain, specs):
 
 #: Evidence [AICc units] the ringing must add to be kept by ``ringing="auto"``.
 EVIDENCE = 10.0
+
+
+def restart_specs(res, specs):
+    """``specs`` started at the solution of the fit ``res``."""
+    import dataclasses
+    return [dataclasses.replace(s, start=_inside(s, res.params[s.name]))
+            if s.vary and math.isfinite(res.params.get(s.name, math.nan)) else s
+            for s in specs]
 
 
 def ringing_choice(plain, res, mode):
