@@ -38,10 +38,11 @@ from a change of the parameters with the impact energy.
 models: kelvin-voigt, maxwell, standard-solid, hertz, hunt-crossley,
         nonlinear-kelvin-voigt, power-law-damped, qlv
   --model auto fits every family, a comma-separated list those: they are
-  ranked by AICc (--criterion) on the effective number of residuals, with
-  Akaike weights, residual diagnostics and (two or more files) the linearity
-  verdict; the model named is the best one, or a simpler one nested in it
-  within 2 (the reason says which and why).
+  ranked by AICc (--criterion; default from the likelihood of the residuals
+  under their AR model), with Akaike weights, residual diagnostics and (two or
+  more files) the linearity verdict; the model named is the best one, or one
+  nested with it within 2 whose extra parameters the intervals do or do not
+  support (the reason says which and why).
 
 sensor ringing (--ringing auto|on|off): the damped oscillation of a few kHz that
   the contact excites in the sensor is fitted as a nuisance term of each file
@@ -113,10 +114,10 @@ def add_parser(subparsers):
     m.add_argument("--start", action="append", default=None, metavar="NAME=VALUE",
                    help="starting value of parameter NAME (repeatable)")
     m.add_argument("--criterion", choices=("aicc", "bic", "aic", "aicc_ar", "bic_ar"),
-                   default="aicc",
-                   help="ranking criterion of several models (default aicc, on the effective "
-                        "number of residuals; aicc_ar, bic_ar: from the likelihood of the "
-                        "residuals under their AR model)")
+                   default="aicc_ar",
+                   help="ranking criterion of several models (default aicc_ar: from the "
+                        "likelihood of the residuals under their AR model, as bic_ar; aicc, "
+                        "bic, aic: on the effective number of residuals)")
     m.add_argument("--g0-candidates", action="store_true",
                    help="with several models: also fit each with g = 0 during contact "
                         "(candidates '<model>, g=0')")

@@ -5,7 +5,8 @@ families, the linearity test and the Table 1 fits.
 
 Modules: ``inverse`` (closed-form inverses), ``engine`` (FitParam, least squares),
 ``data`` (TraceData), ``families`` (FAMILIES, family_of, guess), ``fitting`` (fit,
-FitResult), ``diagnostics`` (residual autocorrelation, effective N), ``intervals``
+FitResult), ``ringing`` (the sensor ringing as a nuisance term of a fit),
+``diagnostics`` (residual autocorrelation, effective N), ``intervals``
 (covariance, profile, bootstrap and MCMC intervals, flags), ``selection`` (select,
 Selection), ``linearity`` (linearity_test), ``table1`` (fit_summary, table1_fits),
 ``recovery`` (synthetic traces of known truth for recovery studies).
@@ -17,6 +18,7 @@ from .fitting import FitResult, fit
 from .inverse import (half_period_kelvin_voigt, kelvin_voigt_eta, kelvin_voigt_from_contact,
                       maxwell_from_contact, maxwell_zeta)
 from .linearity import LinearityTest, linearity_test
+from .ringing import ringing_term
 from .selection import NESTED, Selection, contains, select
 from .table1 import (TABLE1_MODELS, TABLE1_QUANTITIES, SummaryFit, Table1Fits, fit_summary,
                      table1_fits)
@@ -26,4 +28,4 @@ __all__ = ["kelvin_voigt_eta", "maxwell_zeta", "kelvin_voigt_from_contact",
            "FAMILIES", "family_of", "TraceData", "FitResult", "guess", "fit",
            "LinearityTest", "linearity_test", "SummaryFit", "fit_summary", "Table1Fits",
            "table1_fits", "TABLE1_MODELS", "TABLE1_QUANTITIES", "select", "Selection",
-           "NESTED", "contains"]
+           "NESTED", "contains", "ringing_term"]

@@ -216,8 +216,9 @@ class _Engine:
 
     def natural(self, u):
         vals = {s.name: s.start for s in self.specs}
-        for s, ui in zip(self.var, u):
-            vals[s.name] = float(s.scale * _fwd(s.transform, ui))
+        with np.errstate(over="ignore"):     # a step beyond exp's range: inf, not a warning
+            for s, ui in zip(self.var, u):
+                vals[s.name] = float(s.scale * _fwd(s.transform, ui))
         return vals
 
     def _check_time(self):

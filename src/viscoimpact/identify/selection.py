@@ -25,9 +25,16 @@ variance inflation of its parameters under the AR model of its residuals
 
 Nested families.  Some families contain others as special cases or limits
 (:data:`NESTED`): a model that contains the true one fits at least as well,
-so the criterion separates them only by the parameter penalty.  When a
-family nested in the best one is within 2 of it, the simpler one is named
-(its extra parameters are not supported by the data) and the reason says so.
+so the criterion separates them only by the parameter penalty.  Within 2 of
+each other the criterion does not tell a family from one nested in it; the
+intervals of the larger one's extra parameters do (:data:`NESTED_AT`: the
+values at which it is the nested one, e.g. rho -> 0 for the Maxwell model in
+the standard solid).  The simpler family is named unless those intervals
+exclude its values, and the larger one is named when they do, even if the
+simpler one ranks first; the reason says which and why.  (By the criterion
+alone, Maxwell was named for 18 of 39 standard solids of rho = 0.1 with
+ringing, seeds 4000--4019 and 4200--4218 of the recovery study; in 5 of the 6 of
+them looked at, rho's 95 % interval excluded 0.)
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ from .diagnostics import ar_criteria
 from .families import FAMILIES, family_of
 from .fitting import fit
 
-__all__ = ["NESTED", "Selection", "select", "contains"]
+__all__ = ["NESTED", "NESTED_AT", "Selection", "select", "contains"]
 
 #: family -> {family it contains: how}.
 NESTED = {
@@ -56,6 +63,49 @@ NESTED = {
                          "nonlinear-kelvin-voigt": "n = p = 1",
                          "kelvin-voigt": "n = 1, p = 0"},
 }
+
+
+#: (family, nested family) -> the values of the family's parameters at which it is
+#: the nested one: a number, or "lower" / "upper" for a limit at the bound.
+NESTED_AT = {
+    ("standard-solid", "maxwell"): {"rho": "lower"},
+    ("qlv", "standard-solid"): {"n": 1.0},
+    ("qlv", "hertz"): {"g_inf": "upper"},
+    ("hunt-crossley", "hertz"): {"c": "lower"},
+    ("power-law-damped", "hertz"): {"C": "lower"},
+    ("power-law-damped", "nonlinear-kelvin-voigt"): {"n": 1.0, "p": 1.0},
+}
+
+
+
+def _excluded(big_row, small):
+    """The parameters of the fitted ``big_row`` whose interval excludes the value
+    at which it is the nested family ``small`` (``{name: (lo, hi, value)}``; empty
+    where none does or the nesting has no such values, :data:`NESTED_AT`)."""
+    at = NESTED_AT.get((_base(big_row["model"]), _base(small)))
+    iv = big_row.get("intervals") or {}
+    out = {}
+    for name, val in (at or {}).items():
+        if name not in iv or name not in big_row["params"]:
+            return {}
+        lo, hi = iv[name]
+        est = big_row["params"][name]
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return {}
+        # a limit at a bound (0, or 1 for a fraction): the interval is on the log (logit)
+        # scale and never reaches it; the delta method's linear-scale interval
+        # est (1 -+ ln(hi/lo)/2) does, unless the interval spans less than e^2
+        if val == "lower":
+            ok = 0.0 < lo and math.log(hi / lo) < 2.0
+            val = 0.0
+        elif val == "upper":
+            ok = hi < 1.0 and math.log((1.0 - lo) / (1.0 - hi)) < 2.0
+            val = 1.0
+        else:
+            ok = not lo <= val <= hi
+        if ok:
+            out[name] = (float(lo), float(hi), float(val))
+    return out
 
 
 def _closure():
@@ -221,6 +271,8 @@ def _row(name, fam, r):
             "rho1": dg.get("rho1", math.nan), "durbin_watson": dg.get("durbin_watson", math.nan),
             "n_eff": dg.get("n_eff", math.nan), "success": bool(r.success),
             "ringing": bool(dg.get("ringing", {}).get("fitted", False)),
+            "intervals": {k: [float(x) for x in v] for k, v in r.intervals.items()
+                          if k in fam.names},
             "flags": sorted({f"{k}: {v[0]}" for k, v in r.flags.items()}),
             **ar_criteria(r)}
 
@@ -253,9 +305,34 @@ def _reason(rows, criterion):
     top = rows[0]
     best = top["model"]
     parts = []
-    # a simpler family nested in the top one and within 2: named instead
+    # a simpler family nested in the top one and within 2: named instead, unless the top
+    # one's intervals exclude the values at which it is the simpler one (NESTED_AT)
     nested = [r for r in rows[1:] if r["delta"] < 2 and contains(top["model"], r["model"])]
-    if nested:
+    kept = {r["model"]: _excluded(top, r["model"]) for r in nested}
+    supported = [r for r in nested if kept[r["model"]]]
+    nested = [r for r in nested if not kept[r["model"]]]
+    # a family that contains the top one, within 2, whose intervals exclude the values at
+    # which it is the top one: the criterion does not tell them apart, its intervals do
+    wider = [(r, _excluded(r, top["model"])) for r in rows[1:]
+             if r["delta"] < 2 and contains(r["model"], top["model"])]
+    wider = [(r, ex) for r, ex in wider if ex]
+    if wider and not nested and not supported:
+        r, ex = min(wider, key=lambda w: w[0]["delta"])
+        best = r["model"]
+        exs = ", ".join(f"{k} in [{lo:.3g}, {hi:.3g}] excludes {v:g}"
+                        for k, (lo, hi, v) in ex.items())
+        parts.append(f"{best} contains {top['model']} ({contains(best, top['model'])}) and is "
+                     f"within delta {c} = {r['delta']:.3g} < 2 of it, and the data support "
+                     f"its extra parameters ({exs}): {best} is named")
+        supported = [r]
+    elif supported and not nested:
+        r = min(supported, key=lambda r: (r["nvarys"], r["delta"]))
+        ex = ", ".join(f"{k} in [{lo:.3g}, {hi:.3g}] excludes {v:g}"
+                       for k, (lo, hi, v) in kept[r["model"]].items())
+        parts.append(f"lowest {c} (weight {top['weight']:.3g}); {r['model']} is nested in it "
+                     f"and within delta {c} = {r['delta']:.3g} < 2, but the data support "
+                     f"the extra parameters ({ex})")
+    elif nested:
         simple = min(nested, key=lambda r: (r["nvarys"], r["delta"]))
         best = simple["model"]
         parts.append(f"{best} is nested in {top['model']} ({contains(top['model'], best)}) "
@@ -267,7 +344,7 @@ def _reason(rows, criterion):
         nxt = next(r for r in rows if r["model"] != best)
         ref = next(r for r in rows if r["model"] == best)
         d = nxt[criterion] - ref[criterion]
-        if abs(d) < 2 and not nested:
+        if abs(d) < 2 and not nested and not supported:
             parts.append(f"but not distinguishable from {nxt['model']}: delta {c} = {d:.3g} "
                          f"< 2")
         else:
@@ -293,7 +370,7 @@ def _options_for(fam, fit_options):
     return opts
 
 
-def select(data, models="all", *, g="data", criterion="aicc", effective_n=True,
+def select(data, models="all", *, g="data", criterion="aicc_ar", effective_n=True,
            linearity=True, alpha=0.05, timeout=None, **fit_options):
     r"""Fit every candidate model family to the same traces and rank them.
 
@@ -310,7 +387,9 @@ def select(data, models="all", *, g="data", criterion="aicc", effective_n=True,
         with ``g = 0`` (``"both"``: candidates ``"<family>, g=0"``), or one
         value [m/s^2] for all traces.
     criterion : {"aicc", "aic", "bic", "aicc_ar", "bic_ar"}
-        Ranking criterion (default AICc).  ``"aicc_ar"``/``"bic_ar"``: from the
+        Ranking criterion (default ``"aicc_ar"``, measured in docs/identification.md
+        section 8: the criteria on N_eff break down when the fit has many
+        nuisance parameters, e.g. a fitted ringing).  ``"aicc_ar"``/``"bic_ar"``: from the
         exact likelihood of each candidate's residuals under their own AR model
         (its order counted as parameters; ``effective_n`` does not apply).
     effective_n : bool, optional
