@@ -279,3 +279,38 @@ def test_missing_velocity_and_missing_file_are_one_line_errors(traces, capsys, t
     assert rc == 2 and err.count("\n") == 1 and "nope.csv" in err
     rc, out, err = run(capsys, ["fit", path, "--rig", tmp_path / "no_rig.toml"])
     assert rc == 2 and err.count("\n") == 1 and "no_rig.toml" in err
+
+
+# ---------------------------------------------------------------------------
+# --ringing
+# ---------------------------------------------------------------------------
+def test_ringing_option_fits_the_sensor_mode_and_says_so(tmp_path, capsys):
+    """A Hunt-Crossley trace with a damped 3.2 kHz mode from the contact start (3 %
+    of the peak force, the level of real records) plus white noise: --ringing auto
+    (the default) keeps the ringing, reports its parameters and intervals and
+    why; --ringing off fits without it; the interval of n covers the truth with
+    it, and the fitted frequency is the mode's."""
+    mdl, truth = recovery.truth_model("hunt-crossley")
+    t_imp = 1e-3 + 0.37 / RATE
+    t, F = synthesize_trace(mdl, M, h0=H0, rate=RATE, pre=1e-3, post=0.5e-3, t_impact=t_imp)
+    rng = np.random.default_rng(11)
+    tau = t - t_imp
+    w = 2 * np.pi * 3.2e3
+    ring = np.where(tau > 0, 0.03 * F.max() * np.exp(-0.05 * w * np.clip(tau, 0, None))
+                    * np.sin(w * tau + 0.8), 0.0)
+    s = F + ring + 5e-3 * F.max() * rng.standard_normal(t.size)
+    path = tmp_path / "ringing.csv"
+    np.savetxt(path, np.c_[t, s], delimiter=",", header="t,F", comments="")
+    base = ["fit", path, "--m", M, "--h0", H0, "--model", "hunt-crossley"]
+    o = run_json(capsys, base)
+    info = o["fit"]["diagnostics"]["ringing"]
+    assert info["mode"] == "auto" and info["fitted"], info
+    assert 3.0e3 < o["fit"]["params"]["ringing_freq[0]"] < 3.4e3
+    assert {"ringing_cos[0]", "ringing_sin[0]", "ringing_freq[0]", "ringing_zeta[0]"} <= \
+        set(o["intervals"])
+    assert o["intervals"]["n"][0] <= truth["n"] <= o["intervals"]["n"][1]
+    off = run_json(capsys, [*base, "--ringing", "off"])
+    assert not any(k.startswith("ringing") for k in off["intervals"])
+    assert off["fit"]["redchi"] > 3 * o["fit"]["redchi"]
+    rc, _, err = run(capsys, [*base, "--ringing", "maybe"])
+    assert rc == 2 and "--ringing" in err and "Traceback" not in err

@@ -158,8 +158,9 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         ``family``, ``noise``, ``seed``, ``truth``, ``redchi``, ``rho1``,
         ``n_eff``; ``selection`` (``best``, ``best_raw`` (independent-residual
         AICc), ranking names, ``ok`` / ``ok_raw``: the true family or one that
-        contains it; ``picks``: the model named by each criterion -- ``aicc``
-        with N_eff, ``aicc_raw``, ``aicc_ar``, ``bic_ar`` -- with ``ok``);
+        contains it; ``picks``: the model named by each criterion -- ``select``
+        (:func:`select`'s default), ``aicc`` with N_eff, ``aicc_raw``,
+        ``aicc_ar``, ``bic_ar`` -- with ``ok``);
         ``intervals`` (method -> {param: [lo, hi]}), ``covered`` (method ->
         {param: bool}), ``seconds`` (method -> time).
     """
@@ -174,7 +175,7 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         sel = select(an, models, linearity=False, timeout=fit_timeout * 8,
                      **{"ringing": ringing, **(select_options or {})})
         picks = {c: _pick(sel.ranking, c) for c in ("aicc", "aicc_raw", "aicc_ar", "bic_ar")}
-        picks["aicc"] = sel.best
+        picks["select"] = sel.best            # select's default criterion
         best_raw = picks["aicc_raw"]
         raw = sorted(sel.ranking, key=lambda r: r["aicc_raw"])
 

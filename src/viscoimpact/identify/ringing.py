@@ -231,12 +231,15 @@ def ringing_choice(plain, res, mode):
 
     Why 10, not 0: the frequency is searched over a band, so the ringing fits
     white noise better than its four parameters suggest (a look-elsewhere
-    effect): with a threshold of 0 it was kept on 50 % of the white-noise
-    traces of the recovery study (39 of them, 4 families), with 10 on none,
-    while it was found on 35 of the 37 ringing ones (docs/identification.md
-    section 8).  Why either likelihood: an AR(2--3) model of the residuals
-    follows a damped oscillation, so the AR likelihood alone can miss a
-    ringing that the fit removes (Hunt--Crossley seed 3004 of the study:
+    effect): with a threshold of 0 (on the AR likelihood) it was kept on 20 of
+    the 39 white-noise traces of a first run of the recovery study (seeds from
+    3000, 4 families), with 10 on none of them.  In the run of
+    ``benchmarks/results/study_identification_v4a.jsonl`` it was kept on 187 of
+    190 ringing traces and 0 of 20 white ones (docs/identification.md section
+    8; of the 3, 2 ringing fits stopped at the evaluation limit and 1 ended in
+    a local minimum).  Why either likelihood: an AR(2--3) model of the
+    residuals follows a damped oscillation, so the AR likelihood alone can miss
+    a ringing that the fit removes (Hunt--Crossley seed 3004 of the study:
     reduced chi-square 4.68 -> 0.94 while the AR criterion rose by 8.2).
     """
     from .diagnostics import ar_criteria

@@ -70,6 +70,9 @@ def draw_trace(fig, res, index=0, *, name="", selection=None):
     tt = np.linspace(d.t[0], d.t[-1], max(400, 4 * d.t.size))
     ax.plot((tt - shift) * 1e3, res.predict(index, tt), "-", color="#1f5fa8", lw=1.6,
             label=f"{res.family} (fit)")
+    if res.diagnostics.get("ringing", {}).get("fitted"):
+        ax.plot((tt - shift) * 1e3, res.predict(index, tt, ringing=False), "-",
+                color="#7fb3e6", lw=1.0, label=f"{res.family} without the fitted ringing")
     other = _runner_up(selection, res.family)
     if other is not None:
         ro = selection.fits[other]
