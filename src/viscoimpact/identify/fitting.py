@@ -545,11 +545,13 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         damped oscillation from the contact start
         (:mod:`~viscoimpact.identify.ringing`; parameters ``ringing_cos[j]``,
         ``ringing_sin[j]`` [N], ``ringing_freq[j]`` [Hz], ``ringing_zeta[j]``).
-        The fit without it runs first and gives the starting values (the
-        ``timeout`` applies to each of the two fits).  ``"auto"``: keep the
-        ringing only where it lowers the AICc of the residuals' AR likelihood
-        (``diagnostics["ringing"]`` says which was kept and by how much).
-        Default False.
+        The fit without it runs first and gives the starting values and the
+        ringing's start (held in each fit, then moved to the first ringing
+        fit's contact start for a second one; the ``timeout`` applies to each
+        of the three fits).  ``"auto"``: keep the ringing only where it lowers
+        the AICc by more than 10 (:data:`~viscoimpact.identify.ringing.EVIDENCE`;
+        ``diagnostics["ringing"]`` says which was kept and by how much).
+        Default False (``viscoimpact fit --ringing`` defaults to ``"auto"``).
 
     Returns
     -------
