@@ -152,3 +152,22 @@ def test_the_ringing_start_is_held_so_the_shift_is_not_stuck_at_whole_samples():
     assert hi - lo > 0.3 and abs(res.params["n"] - truth["n"]) < 1.0
     # the start of the second fit is the first fit's model start, not the detected one
     assert res._problem.origins[0] != 0.0
+
+
+def test_a_failing_ringing_fit_leaves_the_fit_without_it_under_auto(monkeypatch):
+    """A ringing fit that raises (a model that cannot be evaluated there): "auto"
+    reports the fit without ringing and why; ringing=True raises it."""
+    from viscoimpact.identify import fitting
+
+    def boom(res, specs):
+        raise RuntimeError("the model cannot be evaluated at the ringing fit's start")
+    an, truth = recovery.synthetic_analysis("standard-solid", "ringing", 3001)
+    plain = identify.fit("standard-solid", an)
+    monkeypatch.setattr(fitting, "restart_specs", boom)
+    res = identify.fit("standard-solid", an, ringing="auto")
+    info = res.diagnostics["ringing"]
+    assert not info["fitted"] and "its fit failed: the model cannot be evaluated" in \
+        info["reason"]
+    assert res.params == plain.params and not any(k.startswith("ringing") for k in res.params)
+    with pytest.raises(RuntimeError, match="cannot be evaluated"):
+        identify.fit("standard-solid", an, ringing=True)

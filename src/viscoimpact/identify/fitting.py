@@ -603,21 +603,32 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
     units.update(ringing_units(len(ds)))
     # with ringing: a second fit with the ringing started at the first one's model start
     # (the start is held in each fit: a moving one makes the least squares jump)
-    for stage in range(2 if plain is not None else 1):
-        if stage:
-            origins = {j: res.params.get(f"shift[{j}]", 0.0) for j in range(len(ds))}
-            specs = restart_specs(res, specs)
-        prob = _Problem(fam, ds, fit_on, separation, specs, origins)
-        eng = _Engine(specs, prob.evaluate, timeout)
-        common = dict(ndata=prob.obs.size,
-                      labels=[d.label or f"trace {j}" for j, d in enumerate(ds)],
-                      fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar, data=ds,
-                      separation=separation, extra_units=units, problem=prob)
-        if backend == "lmfit":
-            res = _run_lmfit(fam, eng, common, max_nfev)
-        else:
-            out = eng.run(max_nfev)
-            res = _finish(fam, eng, *out, **common)
+    try:
+        for stage in range(2 if plain is not None else 1):
+            if stage:
+                origins = {j: res.params.get(f"shift[{j}]", 0.0) for j in range(len(ds))}
+                specs = restart_specs(res, specs)
+            prob = _Problem(fam, ds, fit_on, separation, specs, origins)
+            eng = _Engine(specs, prob.evaluate, timeout)
+            common = dict(ndata=prob.obs.size,
+                          labels=[d.label or f"trace {j}" for j, d in enumerate(ds)],
+                          fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar,
+                          data=ds, separation=separation, extra_units=units, problem=prob)
+            if backend == "lmfit":
+                res = _run_lmfit(fam, eng, common, max_nfev)
+            else:
+                out = eng.run(max_nfev)
+                res = _finish(fam, eng, *out, **common)
+    except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        if plain is None or ringing is True:
+            raise
+        # "auto": the fit without ringing stands, and says why
+        res = plain
+        res.diagnostics["ringing"] = {
+            "mode": "auto", "fitted": False, "traces": {},
+            "reason": "ringing not kept: its fit failed: "
+                      + ((str(exc).splitlines() or [type(exc).__name__])[0][:200])}
+        plain = None
     if plain is not None:
         res = ringing_choice(plain, res, ringing)
     if method != "covariance" or level != 0.95 or (interval_options or {}).get("estimator"):
