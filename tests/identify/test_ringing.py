@@ -171,3 +171,16 @@ def test_a_failing_ringing_fit_leaves_the_fit_without_it_under_auto(monkeypatch)
     assert res.params == plain.params and not any(k.startswith("ringing") for k in res.params)
     with pytest.raises(RuntimeError, match="cannot be evaluated"):
         identify.fit("standard-solid", an, ringing=True)
+
+
+def test_profile_with_ringing_ends_where_the_model_cannot_be_evaluated():
+    """QLV seed 5003 of the study with the ringing fitted: the profile's first step
+    in A went to A = 0.85 (from 1e13), where the model cannot be evaluated, and
+    the ValueError ended the whole interval computation.  The step is now halved
+    and the interval ends at the last point that could be evaluated (flagged)."""
+    an, _ = recovery.synthetic_analysis("qlv", "ringing", 5003)
+    res = identify.fit("qlv", an, ringing=True)
+    iv = res.conf_interval("profile")
+    for k in ("A", "n", "g_inf", "tau"):
+        lo, hi = iv[k]
+        assert math.isfinite(lo) and math.isfinite(hi) and lo < res.params[k] < hi, k

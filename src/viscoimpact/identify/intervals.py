@@ -379,6 +379,14 @@ def _profile(res, level, deadline, max_points=12):
                 except _FitStopped:
                     end, why = res._u[k] + side * q * sd, "timeout"
                     break
+                except (ValueError, RuntimeError, ArithmeticError):
+                    # the model cannot be evaluated there (a step far along a flat
+                    # direction): halve the step; the end is the last point it could be
+                    if abs(u_try - u_prev) > 1e-3 * max(sd, 1e-12):
+                        delta = 0.5 * (abs(u_try - res._u[k]) + abs(u_prev - res._u[k]))
+                        continue
+                    end, why = u_prev, "unevaluable"
+                    break
                 dc = c - res.chisqr
                 if dc < -1e-6 * max(res.chisqr, 1.0):
                     flags.setdefault(s.name, []).append(
@@ -409,6 +417,10 @@ def _profile(res, level, deadline, max_points=12):
             elif why == "timeout":
                 flags.setdefault(s.name, []).append(
                     f"profile stopped at the timeout: the {side} end is the covariance one")
+            elif why == "unevaluable":
+                flags.setdefault(s.name, []).append(
+                    f"the model cannot be evaluated beyond the {side} end of the profile: "
+                    f"the interval ends there and may be too short")
             elif why == "unresolved":
                 flags.setdefault(s.name, []).append(
                     f"the profile did not reach the threshold on the {side} side in "
