@@ -173,14 +173,29 @@ def test_a_failing_ringing_fit_leaves_the_fit_without_it_under_auto(monkeypatch)
         identify.fit("standard-solid", an, ringing=True)
 
 
-def test_profile_with_ringing_ends_where_the_model_cannot_be_evaluated():
+def test_profile_ends_where_the_model_cannot_be_evaluated(monkeypatch):
     """QLV seed 5003 of the study with the ringing fitted: the profile's first step
     in A went to A = 0.85 (from 1e13), where the model cannot be evaluated, and
-    the ValueError ended the whole interval computation.  The step is now halved
-    and the interval ends at the last point that could be evaluated (flagged)."""
-    an, _ = recovery.synthetic_analysis("qlv", "ringing", 5003)
-    res = identify.fit("qlv", an, ringing=True)
+    the ValueError ended the whole interval computation (480 s on the numpy path,
+    so reproduced here on a standard solid whose model 'cannot be evaluated'
+    below a k0 inside its covariance interval).  The step is halved and the
+    interval ends at the last point that could be evaluated, flagged."""
+    from viscoimpact.identify import intervals
+    an, _ = recovery.synthetic_analysis("standard-solid", "white", 3001)
+    res = identify.fit("standard-solid", an)
+    k0 = next(k for k, s in enumerate(res._eng.var) if s.name == "k0")
+    lo_cov = res.intervals["k0"][0]
+    wall = 0.5 * (math.log(res.params["k0"]) + math.log(lo_cov))
+    real = intervals._refit
+
+    def refit(res_, prob, u_start, fixed_k=None, fixed_u=None, *a, **kw):
+        if fixed_k == k0 and fixed_u < wall:
+            raise ValueError("the model cannot be evaluated at the starting values")
+        return real(res_, prob, u_start, fixed_k, fixed_u, *a, **kw)
+    monkeypatch.setattr(intervals, "_refit", refit)
     iv = res.conf_interval("profile")
-    for k in ("A", "n", "g_inf", "tau"):
-        lo, hi = iv[k]
-        assert math.isfinite(lo) and math.isfinite(hi) and lo < res.params[k] < hi, k
+    lo, hi = iv["k0"]
+    assert math.exp(wall) <= lo < res.params["k0"] < hi and lo > lo_cov
+    assert any("cannot be evaluated beyond the lower end" in f for f in res.flags["k0"])
+    for k in ("rho", "tau"):
+        assert iv[k][0] < res.params[k] < iv[k][1]

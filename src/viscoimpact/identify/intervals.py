@@ -382,7 +382,7 @@ def _profile(res, level, deadline, max_points=12):
                 except (ValueError, RuntimeError, ArithmeticError):
                     # the model cannot be evaluated there (a step far along a flat
                     # direction): halve the step; the end is the last point it could be
-                    if abs(u_try - u_prev) > 1e-3 * max(sd, 1e-12):
+                    if abs(u_try - u_prev) > 0.05 * sd:       # to 5 % of a std error
                         delta = 0.5 * (abs(u_try - res._u[k]) + abs(u_prev - res._u[k]))
                         continue
                     end, why = u_prev, "unevaluable"
