@@ -92,8 +92,13 @@ def test_simulate_csv_interrupted_while_writing(tmp_path, name):
             if names:                       # only if the signal came after the commit
                 assert names == ["h.csv"]
                 _check_csv(folder / "h.csv", POINTS)
-        else:                               # the signal came too late: a normal run
-            assert code == 0, (code, err)
+        else:
+            # the signal came too late: a normal run, or one that had finished (its
+            # message printed, the CSV complete) when the signal's default action,
+            # restored at the command's end, ended the exiting interpreter (seen
+            # once in a fresh-clone CI: -15 after "wrote h.csv")
+            assert code == 0 or (code == -signum and err.startswith("viscoimpact: wrote h.csv")), \
+                (code, err)
             assert names == ["h.csv"]
             _check_csv(folder / "h.csv", POINTS)
     assert interrupted >= 2                 # the early signals did interrupt it
