@@ -609,7 +609,7 @@ def fuzz_fit(n, seed):
     on valid synthetic traces, mutated trace files and mutated options
     (all the trace options of ``analyze`` too); in 60 % of the inputs also
     1-3 of the options of issue 16 (``--model auto`` or a list, ``--fix``,
-    ``--bounds``, ``--start`` with and without units, ``--criterion``,
+    ``--bounds``, ``--start`` with and without units, ``--criterion``, ``--ringing``,
     ``--g0-candidates``, ``--window``, ``--interval`` with small ``--n-boot`` /
     ``--steps``, ``--covariance``, ``--level``, ``--seed``, ``--plot``,
     ``--report``; ``--rig`` with a raw LVM recording, ``--filter``,

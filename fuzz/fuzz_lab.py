@@ -324,6 +324,7 @@ FIT16_OPTIONS = {
     "--start": _assign,
     "--criterion": lambda r, o: _pick(r, ["aicc", "bic", "aic", "aicc_ar", "bic_ar"],
                                       ["x", "", "AICC"]),
+    "--ringing": lambda r, o: _pick(r, ["auto", "on", "off"], ["x", "", "AUTO", "yes"]),
     "--g0-candidates": None,
     "--window": lambda r, o: _pick(r, [["-0.003", "0.02"], ["-2 ms", "10 ms"],
                                        ["-0.004", "0.03"]],
