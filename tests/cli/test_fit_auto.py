@@ -81,8 +81,11 @@ def test_auto_ranks_the_standard_solid_first_with_intervals_that_cover_it(traces
     assert o["best"] == "standard-solid", o["reason"]       # named: the simplest that fits
     for r in o["ranking"]:
         assert KEYS <= set(r) and isinstance(r["params"], dict)
-    aicc = [r["aicc"] for r in o["ranking"]]
-    assert aicc == sorted(aicc)
+    # best first by the criterion named (default aicc_ar: the AR likelihood's AICc)
+    assert o["criterion"] == "aicc_ar"
+    crit = [r[o["criterion"]] for r in o["ranking"]]
+    assert crit == sorted(crit)
+    assert [r["delta"] for r in o["ranking"]] == pytest.approx([c - crit[0] for c in crit])
     assert sum(r["weight"] for r in o["ranking"]) == pytest.approx(1.0)
     kv = o["ranking"][names.index("kelvin-voigt")]
     assert kv["delta"] > 10 and kv["weight"] < 1e-3

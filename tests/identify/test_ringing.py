@@ -16,8 +16,8 @@ from scipy.integrate import solve_ivp
 
 from viscoimpact import identify
 from viscoimpact.identify import recovery
-from viscoimpact.identify.ringing import (ZETA_BOUNDS, ringing_bounds, ringing_start,
-                                          ringing_term)
+from viscoimpact.identify.ringing import (ZETA_BOUNDS, ringing_bounds, ringing_candidates,
+                                          ringing_start, ringing_term)
 
 
 @pytest.mark.parametrize("a, b, f, zeta", [(3.0, -2.0, 3200.0, 0.05), (0.0, 1.5, 800.0, 0.4),
@@ -37,6 +37,41 @@ def test_ringing_term_is_the_free_response_of_a_damped_mode(a, b, f, zeta):
     got = ringing_term(t, shift, a, b, f, zeta)
     assert np.max(np.abs(got - expect)) < 1e-9 * max(abs(a), abs(b))
     assert np.all(got[~on] == 0.0)
+
+
+def test_the_smooth_start_is_the_free_response_times_a_smoothstep_and_continuous():
+    """With ``ramp`` the step is 3x^2 - 2x^3 over the ramp centred on the start (the free
+    response held at its start value before it), equal to the free response beyond it,
+    and the samples change continuously (Lipschitz) with the start: the least squares
+    are smooth in the shift."""
+    f, zeta, a, b, dt = 3300.0, 0.05, 2.0, -5.0, 2e-5
+    t = np.arange(80) * dt
+    shift = 10.3 * dt
+    got = ringing_term(t, shift, a, b, f, zeta, ramp=2 * dt)
+    free = ringing_term(t, shift, a, b, f, zeta)
+    x = np.clip((t - shift + dt) / (2 * dt), 0.0, 1.0)
+    held = np.where(t > shift, free, a)
+    np.testing.assert_allclose(got, held * x * x * (3 - 2 * x), rtol=0, atol=1e-12)
+    assert np.all(got[t <= shift - dt] == 0.0)
+    np.testing.assert_array_equal(got[t >= shift + dt], free[t >= shift + dt])
+    eps = 1e-3 * dt
+    jump = np.max(np.abs(ringing_term(t, shift + eps, a, b, f, zeta, ramp=2 * dt) - got))
+    assert jump < 10 * eps / dt * math.hypot(a, b)
+    hard = np.max(np.abs(ringing_term(t, 10.0 * dt + eps, a, b, f, zeta)
+                         - ringing_term(t, 10.0 * dt - eps, a, b, f, zeta)))
+    assert hard > 0.5 * abs(a)                         # the hard step jumps by a
+
+
+def test_ringing_candidates_are_distinct_minima_of_the_grid_best_first():
+    t = np.arange(60) / 50e3
+    y = ringing_term(t, 0.0, 2.0, -5.0, 3300.0, 0.05) + ringing_term(t, 0.0, 0.0, 1.0,
+                                                                      9000.0, 0.05)
+    band = ringing_bounds(1.0e-3, 1 / 50e3)
+    cands = ringing_candidates(t, y, 0.0, band, 3)
+    assert len(cands) == 3 and cands[0] == ringing_start(t, y, 0.0, band)
+    fs = [c[2] for c in cands]
+    assert abs(math.log(fs[0] / 3300.0)) < 0.05
+    assert all(abs(math.log(p / q)) > 0.15 for i, p in enumerate(fs) for q in fs[:i])
 
 
 def test_ringing_start_finds_a_clean_mode_on_its_grid():
@@ -85,9 +120,10 @@ def test_fit_with_ringing_recovers_the_model_and_the_mode(family):
     # predict() adds the fitted ringing to the model's force; ringing=False leaves it out
     d = res._data[0]
     with_r, without = res.predict(0), res.predict(0, ringing=False)
-    expect = ringing_term(d.t, res._problem.origins[0],
+    expect = ringing_term(d.t, res.params["shift[0]"],
                           *(res.params[f"{k}[0]"] for k in
-                            ("ringing_cos", "ringing_sin", "ringing_freq", "ringing_zeta")))
+                            ("ringing_cos", "ringing_sin", "ringing_freq", "ringing_zeta")),
+                          ramp=2 * d.dt)
     np.testing.assert_allclose(with_r - without, expect, atol=1e-12 * np.max(np.abs(d.force)))
     if family == "hunt-crossley":
         assert not all(plain.intervals[k][0] <= v <= plain.intervals[k][1]
@@ -137,21 +173,68 @@ def test_ringing_needs_the_force_fitted():
     assert "ringing" not in res.diagnostics
 
 
-def test_the_ringing_start_is_held_so_the_shift_is_not_stuck_at_whole_samples():
-    """Hunt-Crossley seed 5001 of the study: with the ringing started at the moving
-    model start the fit stuck at a shift of exactly -4 samples, n = 3.57 with a 95 %
-    interval of +-0.05 (truth 3).  Held starts: the shift is not a whole number of
-    samples, and the interval of n is no longer a tenth of a unit wide (whether
-    such intervals cover is the study's measurement)."""
+def test_the_ringing_starts_smoothly_at_the_model_start_so_the_shift_is_not_stuck():
+    """Hunt-Crossley seed 5001 of the study: with the ringing started by a hard step
+    at the moving model start the fit stuck at a shift of exactly -4 samples, n = 3.57
+    with a 95 % interval of +-0.05 (truth 3).  With the smooth step the shift is not a
+    whole number of samples, and the interval of n is no longer a tenth of a unit wide
+    (whether such intervals cover is the study's measurement)."""
     an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 5001)
     res = identify.fit("hunt-crossley", an, ringing=True)
     d = res._data[0]
     k = res.params["shift[0]"] / d.dt
     assert abs(k - round(k)) > 1e-3
     lo, hi = res.intervals["n"]
-    assert hi - lo > 0.3 and abs(res.params["n"] - truth["n"]) < 1.0
-    # the start of the second fit is the first fit's model start, not the detected one
-    assert res._problem.origins[0] != 0.0
+    assert hi - lo > 0.15 and lo < truth["n"] < hi
+    # the ringing starts at the model's contact start (not a held one)
+    assert res._problem.origins is None
+    t = d.t
+    s = res.params["shift[0]"]
+    with_r = res.predict(0) - res.predict(0, ringing=False)
+    assert np.all(with_r[t < s - d.dt] == 0.0) and np.any(with_r[t > s + d.dt] != 0.0)
+
+
+def test_the_fit_with_ringing_finds_the_lower_minimum():
+    """Hunt-Crossley seed 4031 of the study: with the ringing's start held at the fit
+    without ringing's model start (8 samples after the start the fit with ringing
+    chose) the fit ended at n = 4.11, chi-square 73.3, while the fit with n held at the
+    truth 3 reached 43.6.  The fit now is at least as low as that one (its ringing
+    starts with the model's contact), and n's interval holds the truth."""
+    an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 4031)
+    res = identify.fit("hunt-crossley", an, ringing=True)
+    held = identify.fit("hunt-crossley", an, ringing=True, fixed={"n": 3.0})
+    assert res.chisqr <= held.chisqr * (1 + 1e-6)
+    assert res.chisqr < 43.6
+    lo, hi = res.intervals["n"]
+    assert lo < truth["n"] < hi
+
+
+def test_the_restarts_along_the_principal_axis_lower_the_chi_square(monkeypatch):
+    """Hunt-Crossley seed 4086 of the study: from its starts alone the fit ends in a
+    minimum where n's interval [2.40, 2.75] misses the truth 3; a restart along the
+    principal axis of the covariance finds a lower chi-square, and n's interval holds
+    the truth."""
+    from viscoimpact.identify import fitting
+    an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 4086)
+    res = identify.fit("hunt-crossley", an, ringing=True)
+    monkeypatch.setattr(fitting, "HOPS", ())
+    bare = identify.fit("hunt-crossley", an, ringing=True)
+    assert res.chisqr < bare.chisqr - 0.01
+    lo, hi = res.intervals["n"]
+    assert lo < truth["n"] < hi
+
+
+def test_the_profile_follows_the_ridge_of_a_correlated_pair():
+    """Hunt-Crossley seed 4020: the profile's refits started off the K-n ridge (the
+    correlation 0.999) ended in other minima, and the profile of n closed to
+    [4.011, 4.027] around the fit's 4.019 (covariance interval [3.02, 5.02]).  Started
+    along the ridge it is of the covariance interval's width."""
+    an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 4020)
+    res = identify.fit("hunt-crossley", an, ringing=True)
+    cov = res.conf_interval("covariance")["n"]
+    prof = res.conf_interval("profile", timeout=120)["n"]
+    assert prof[0] < res.params["n"] < prof[1]
+    assert prof[1] - prof[0] > 0.5 * (cov[1] - cov[0])
 
 
 def test_a_failing_ringing_fit_leaves_the_fit_without_it_under_auto(monkeypatch):
@@ -159,11 +242,11 @@ def test_a_failing_ringing_fit_leaves_the_fit_without_it_under_auto(monkeypatch)
     reports the fit without ringing and why; ringing=True raises it."""
     from viscoimpact.identify import fitting
 
-    def boom(res, specs):
+    def boom(res, specs, origins, run, errors):
         raise RuntimeError("the model cannot be evaluated at the ringing fit's start")
     an, truth = recovery.synthetic_analysis("standard-solid", "ringing", 3001)
     plain = identify.fit("standard-solid", an)
-    monkeypatch.setattr(fitting, "restart_specs", boom)
+    monkeypatch.setattr(fitting, "_hop", boom)
     res = identify.fit("standard-solid", an, ringing="auto")
     info = res.diagnostics["ringing"]
     assert not info["fitted"] and "its fit failed: the model cannot be evaluated" in \

@@ -341,6 +341,47 @@ def _refit(res, prob, u_start, fixed_k=None, fixed_u=None, deadline=None, tol=1e
     return full, float(np.dot(r, r))
 
 
+def _ridge(res, k):
+    """The linear prediction of the other parameters' optimum per unit of
+    parameter ``k`` (internal scale): column ``k`` of the covariance over its
+    diagonal, zeros where it is not finite."""
+    cov = np.asarray(res._cov_eff, float)
+    if not (cov[k, k] > 0) or not np.all(np.isfinite(cov[:, k])):
+        return np.zeros(cov.shape[0])
+    return cov[:, k] / cov[k, k]
+
+
+def _refit_along(res, prob, start, k, u_k, slope, thr, deadline):
+    """The profile's refit at ``u_k``: from ``start`` moved along the ridge
+    (``slope``, :func:`_ridge`), and, where that ends past the threshold
+    ``thr`` of the chi-square, also from ``start`` itself; the lower
+    chi-square wins.
+
+    Why: with a correlation of 0.999 (the stiffness and exponent of a
+    power law) a refit started off the ridge can end in another minimum, far
+    above the profile: in the recovery study (Hunt--Crossley with ringing,
+    seed 4020) the profile of n closed to [4.011, 4.027] around the fit's
+    4.019, its covariance interval [3.02, 5.02]."""
+    eng = res._eng
+    moved = start + slope * (u_k - start[k])
+    ok = (np.all(np.isfinite(moved)) and np.any(moved != start)
+          and np.all((moved > eng.lb) & (moved < eng.ub)))
+    best, err = None, None
+    for u0 in ([moved] if ok else []) + [start]:
+        try:
+            uf, c = _refit(res, prob, u0, k, u_k, deadline)
+        except (ValueError, RuntimeError, ArithmeticError) as exc:
+            err = exc
+            continue
+        if best is None or c < best[1]:
+            best = (uf, c)
+        if best[1] - res.chisqr < thr:
+            break
+    if best is None:
+        raise err
+    return best
+
+
 def _needs_problem(res, method):
     if res._problem is None:
         raise ValueError(f"intervals={method!r} needs refits to the traces; this result "
@@ -363,6 +404,7 @@ def _profile(res, level, deadline, max_points=12):
         if not (math.isfinite(sd) and sd > 0):
             sd = 0.05 * span
         sd = min(sd, 0.5 * span)
+        slope = _ridge(res, k)
         ends = []
         for side in (-1.0, 1.0):
             bound = lb if side < 0 else ub
@@ -375,7 +417,7 @@ def _profile(res, level, deadline, max_points=12):
                 if at_bound:
                     u_try = bound
                 try:
-                    uf, c = _refit(res, prob, start, k, u_try, deadline)
+                    uf, c = _refit_along(res, prob, start, k, u_try, slope, thr, deadline)
                 except _FitStopped:
                     end, why = res._u[k] + side * q * sd, "timeout"
                     break
@@ -392,6 +434,11 @@ def _profile(res, level, deadline, max_points=12):
                     flags.setdefault(s.name, []).append(
                         "the profile found a lower chi-square than the fit: the fit was "
                         "not at its minimum")
+                if dc > 4.0 * thr and abs(u_try - u_prev) > 0.05 * sd:
+                    # far past the threshold (a curved ridge): a shorter step, so that
+                    # the interpolation below spans at most twice the threshold's root
+                    delta = 0.5 * (abs(u_try - res._u[k]) + abs(u_prev - res._u[k]))
+                    continue
                 if dc >= thr:
                     # sqrt(delta chi2) is nearly linear in u: interpolate
                     a, b = math.sqrt(max(c_prev, 0.0)), math.sqrt(dc)

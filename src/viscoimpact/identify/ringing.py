@@ -18,27 +18,36 @@ Fitted as part of the model it leaves white (or AR) residuals.  Per trace
     \qquad \omega = 2\pi f_j,\ \omega_d = \omega\sqrt{1-\zeta_j^2},
 
 the free response of a lightly damped second-order sensor mode started at the
-contact (:math:`H` the unit step; :math:`a_j \ne 0` is a mode already moving
+contact (:math:`H` a step, below; :math:`a_j \ne 0` is a mode already moving
 when the contact starts, as after a ringing excited at the first touch).
 
-The start :math:`t_j` is held in each fit: the model's contact start (its
-fitted ``shift[j]``) of the fit without ringing, then, in a second fit, that of
-the first fit with ringing.  Measured on the recovery study's Hunt--Crossley
-traces with ringing (30 seeds from 5000; z = error / stated standard error of
-n on the fit's internal scale):
+The start :math:`t_j` is the model's contact start (its fitted ``shift[j]``),
+and :math:`H` a smooth step over :data:`RAMP_SAMPLES` samples centred on it
+(:math:`3x^2 - 2x^3`), so that the least squares are smooth in the shift.
+Measured on the recovery study's traces with ringing (seeds from 4000; z =
+error / stated standard error of n):
 
-* a start that moves with the shift makes the least squares jump wherever it
-  crosses a sample: the fit stuck at whole samples of shift, with far too
-  small a standard error of the shift and, through it, of the exponent
-  (seeds 5001, 5012, 5024: n = 3.57, 2.71, 2.69 with 95 % intervals of
-  +-0.05, truth 3; sd of z 6.6);
-* the detected contact start (the trace's origin) as the start: a smooth onset
-  is detected samples late and the first swings of the ringing go to the
-  model's onset: n low by 0.8 standard errors on average (mean z -0.83);
-* held at the model's start (this): mean z 0.14, sd of z 1.8 (the remaining
-  shortfall of the Hunt--Crossley coverage, docs/identification.md section 8).  Its
-parameters are ``ringing_cos[j]``, ``ringing_sin[j]`` [N], ``ringing_freq[j]``
-[Hz] and ``ringing_zeta[j]`` [-].
+* a start that moves with the shift behind a hard step makes the least
+  squares jump wherever it crosses a sample: the fit stuck at whole samples of
+  shift, with far too small a standard error of the shift and, through it, of
+  the exponent (seeds 5001, 5012, 5024: n = 3.57, 2.71, 2.69 with 95 %
+  intervals of +-0.05, truth 3);
+* a start held at the fit without ringing's model start (session 9's
+  design): that start is samples late or early when the fit without ringing
+  traded its onset against the ringing, and the fit with ringing ended in a
+  minimum above another one (Hunt--Crossley seed 4031: chi-square 73.3 at
+  n = 4.11, 43.6 with n held at the truth 3; the ringing held 8 samples after
+  the model's start): Hunt--Crossley coverage of n 83.7 % in 202 replicates;
+* a linear ramp over one sample: continuous, but with a kink at every sample,
+  where the fit stopped (seed 4008: n = 2.72, chi-square 24.9 against 22.0
+  from another start): coverage of n 77.5 % in 80 replicates;
+* the smooth step over two samples (this), with the starts of
+  :func:`ringing_specs_from` and the restarts of the fit: coverage of n 88--89 %
+  (Hunt--Crossley) and 89 % (QLV) in 120 replicates; the study's figures are in
+  docs/identification.md section 8.
+
+Its parameters are ``ringing_cos[j]``, ``ringing_sin[j]`` [N],
+``ringing_freq[j]`` [Hz] and ``ringing_zeta[j]`` [-].
 
 The frequency is bounded below by :math:`1.5/t_c`, the first zero of the
 spectrum of a half-sine pulse of the contact's duration :math:`t_c`: below it
@@ -54,10 +63,15 @@ import math
 
 import numpy as np
 
-__all__ = ["RINGING_NAMES", "ringing_bounds", "ringing_start", "ringing_term"]
+__all__ = ["RINGING_NAMES", "ringing_bounds", "ringing_candidates", "ringing_start",
+           "ringing_term"]
 
 #: Parameter names of the ringing of trace ``j``: ``f"{name}[{j}]"``.
 RINGING_NAMES = ("ringing_cos", "ringing_sin", "ringing_freq", "ringing_zeta")
+
+#: Width [samples] of the smooth step that starts the ringing at the model's
+#: contact start (module docstring).
+RAMP_SAMPLES = 2.0
 
 #: Bounds of the damping ratio of the ringing mode.
 ZETA_BOUNDS = (1e-3, 0.7)
@@ -74,24 +88,30 @@ def ringing_bounds(tc, dt):
     """Frequency bounds [Hz] of the ringing of a contact of duration ``tc`` [s]
     sampled every ``dt`` [s]; ``None`` where the band is empty (a contact of
     too few samples to hold an oscillation faster than its own shape)."""
-    lo = 1.5 / tc if math.isfinite(tc) and tc > 0 else 10.0 * (1.0 / dt) / 1e3
+    lo = 1.5 / tc if math.isfinite(tc) and tc > 0 else 0.01 / dt
     hi = 0.45 / dt
     if not lo < 0.9 * hi:
         return None
     return lo, hi
 
 
-def ringing_term(t, shift, a, b, f, zeta):
+def ringing_term(t, shift, a, b, f, zeta, ramp=0.0):
     """The ringing of one trace at times ``t`` [s], started at ``shift`` [s]
-    (see the module docstring)."""
+    (see the module docstring); with ``ramp`` [s] > 0 the step :math:`H` is a
+    linear ramp over ``ramp`` centred on the start (the term is then
+    continuous in ``shift``)."""
     tau = np.asarray(t, float) - shift
     out = np.zeros(tau.shape)
-    on = tau > 0
+    h = 0.5 * ramp if ramp > 0 else 0.0
+    on = tau > -h
     if on.any():
         w = 2.0 * math.pi * f
         wd = w * math.sqrt(max(1.0 - zeta * zeta, 0.0))
-        tt = tau[on]
+        tt = np.maximum(tau[on], 0.0)
         out[on] = np.exp(-zeta * w * tt) * (a * np.cos(wd * tt) + b * np.sin(wd * tt))
+        if h > 0:
+            x = np.clip((tau[on] + h) / ramp, 0.0, 1.0)
+            out[on] *= x * x * (3.0 - 2.0 * x)
     return out
 
 
@@ -114,14 +134,22 @@ def ringing_start(t, resid, shift, band, n_freq=160, zetas=(0.01, 0.03, 0.1, 0.3
         The ringing of least squares over the grid (log-spaced frequencies in
         ``band``, the damping ratios ``zetas``).
     """
+    return ringing_candidates(t, resid, shift, band, 1, n_freq, zetas)[0]
+
+
+def ringing_candidates(t, resid, shift, band, k=3, n_freq=160,
+                       zetas=(0.01, 0.03, 0.1, 0.3), spacing=0.15):
+    """The ``k`` best starts ``(a, b, f, zeta)`` of the grid of
+    :func:`ringing_start`, best first, with frequencies at least a fraction
+    ``spacing`` apart (fewer where the grid has fewer such minima)."""
     tau = np.asarray(t, float) - shift
     on = tau > 0
     y = np.asarray(resid, float)[on]
     tt = tau[on]
-    best = (math.inf, 0.0, 0.0, math.sqrt(band[0] * band[1]), zetas[0])
     if y.size < 4:
-        return best[1:]
+        return [(0.0, 0.0, math.sqrt(band[0] * band[1]), zetas[0])]
     lo, hi = band
+    grid = []
     for f in np.geomspace(lo * 1.0001, hi * 0.9999, n_freq):
         w = 2.0 * math.pi * f
         for z in zetas:
@@ -130,9 +158,15 @@ def ringing_start(t, resid, shift, band, n_freq=160, zetas=(0.01, 0.03, 0.1, 0.3
             X = np.column_stack([e * np.cos(wd * tt), e * np.sin(wd * tt)])
             coef, *_ = np.linalg.lstsq(X, y, rcond=None)
             rss = float(np.sum((y - X @ coef) ** 2))
-            if rss < best[0]:
-                best = (rss, float(coef[0]), float(coef[1]), float(f), float(z))
-    return best[1:]
+            grid.append((rss, float(coef[0]), float(coef[1]), float(f), float(z)))
+    grid.sort(key=lambda g: g[0])
+    out = []
+    for g in grid:
+        if all(abs(math.log(g[3] / o[3])) > spacing for o in out):
+            out.append(g)
+            if len(out) == k:
+                break
+    return [g[1:] for g in out]
 
 
 def ringing_specs(j, start, band, scale):
@@ -190,37 +224,55 @@ def _inside(spec, value):
     return float(spec.scale * _fwd(spec.transform, u))
 
 
-def ringing_specs_from(plain, specs):
-    """The specs of the fit with ringing: ``specs`` (the model and shifts)
-    started at the fit without ringing ``plain``, and the ringing of each
-    trace whose contact can hold one (:func:`ringing_bounds`), started by
-    :func:`ringing_start` on ``plain``'s residuals."""
+def ringing_specs_from(plain, specs, starts=None):
+    """The specs of the fits with ringing, one list per start: ``specs`` (the
+    model and shifts) started at the fit without ringing ``plain``, and the
+    ringing of each trace whose contact can hold one (:func:`ringing_bounds`)
+    started at the candidates of :func:`ringing_candidates` on ``plain``'s
+    residuals (the ``i``-th list: the ``i``-th candidate of every trace,
+    ``starts`` lists at most, default :data:`STARTS`); a last list starts the
+    model at ``specs``' own starting values (the guess), with the best
+    candidate."""
     import dataclasses
-    out = []
+    starts = STARTS if starts is None else int(starts)
+    model = []
     for s in specs:
         if s.vary and s.name in plain.params and math.isfinite(plain.params[s.name]):
             s = dataclasses.replace(s, start=_inside(s, plain.params[s.name]))
-        out.append(s)
+        model.append(s)
+    per_trace = []
     for j, d in enumerate(plain._data):
         band = ringing_bounds(d.summary.get("duration", math.nan), d.dt)
         if band is None:
             continue
         resid = np.asarray(d.force, float) - plain.predict(j)
-        start = ringing_start(d.t, resid, plain.params.get(f"shift[{j}]", 0.0), band)
-        out.extend(ringing_specs(j, start, band, float(d.sigma)))
+        cands = ringing_candidates(d.t, resid, plain.params.get(f"shift[{j}]", 0.0), band,
+                                   max(starts - 1, 1))
+        per_trace.append((j, band, cands, float(d.sigma)))
+    out = []
+    for i in range(max(starts - 1, 1)):
+        if i and all(i >= len(c) for _, _, c, _ in per_trace):
+            break
+        extra = [sp for j, band, c, sig in per_trace
+                 for sp in ringing_specs(j, c[min(i, len(c) - 1)], band, sig)]
+        out.append(model + extra)
+    if starts > 1 and per_trace:
+        guess = [s if s.kind == "shift" or is_ringing(s.name) else
+                 next(g for g in specs if g.name == s.name) for s in model]
+        out.append(guess + [sp for j, band, c, sig in per_trace
+                            for sp in ringing_specs(j, c[0], band, sig)])
     return out
+
+
+#: Starts of the fit with ringing (:func:`ringing_specs_from`): the grid's
+#: best ringing with the fit without ringing's model, and with the model's own
+#: starting values (the least squares have several minima: the model's
+#: smooth onset trades against the first swing of the ringing).
+STARTS = 2
 
 
 #: Evidence [AICc units] the ringing must add to be kept by ``ringing="auto"``.
 EVIDENCE = 10.0
-
-
-def restart_specs(res, specs):
-    """``specs`` started at the solution of the fit ``res``."""
-    import dataclasses
-    return [dataclasses.replace(s, start=_inside(s, res.params[s.name]))
-            if s.vary and math.isfinite(res.params.get(s.name, math.nan)) else s
-            for s in specs]
 
 
 def ringing_choice(plain, res, mode):
