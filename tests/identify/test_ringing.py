@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from viscoimpact import identify
+from viscoimpact import _accel, identify
 from viscoimpact.identify import recovery
 from viscoimpact.identify.ringing import (ZETA_BOUNDS, ringing_bounds, ringing_candidates,
                                           ringing_start, ringing_term)
@@ -224,11 +224,14 @@ def test_the_restarts_along_the_principal_axis_lower_the_chi_square(monkeypatch)
     assert lo < truth["n"] < hi
 
 
+@pytest.mark.skipif(not _accel.enabled(), reason="135 s on the numpy path (6 s with numba); "
+                    "CI's numba pass runs it")
 def test_the_profile_follows_the_ridge_of_a_correlated_pair():
     """Hunt-Crossley seed 4020: the profile's refits started off the K-n ridge (the
     correlation 0.999) ended in other minima, and the profile of n closed to
     [4.011, 4.027] around the fit's 4.019 (covariance interval [3.02, 5.02]).  Started
-    along the ridge it is of the covariance interval's width."""
+    along the ridge it is of the covariance interval's width.  (The profile is the same
+    Python code on both paths; only the model's kernel differs.)"""
     an, truth = recovery.synthetic_analysis("hunt-crossley", "ringing", 4020)
     res = identify.fit("hunt-crossley", an, ringing=True)
     cov = res.conf_interval("covariance")["n"]

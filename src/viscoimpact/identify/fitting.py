@@ -31,7 +31,7 @@ from .engine import (_batched_force, _covariance, _dfwd, _Engine, _FitStopped, _
                      _impacts, _kernel_force_rows, _limits, _Spec, _specs_for)
 from .families import family_of, guess
 from .inverse import _separation
-from .ringing import (RAMP_SAMPLES, RINGING_NAMES, _check_ringing, is_ringing,
+from .ringing import (RAMP_SAMPLES, RINGING_NAMES, _check_ringing, _keeps, is_ringing,
                       ringing_choice, ringing_specs_from, ringing_term, ringing_units)
 
 __all__ = ["FitResult", "fit"]
@@ -639,7 +639,10 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
             if best is None:
                 raise first
             res, sp = best
-            res = _hop(res, sp, origins, run, errors)
+            # the restarts only for a ringing that will be kept (a white-noise trace
+            # under "auto" costs no more fits than that)
+            if ringing is True or _keeps(plain, res, ringing)[0]:
+                res = _hop(res, sp, origins, run, errors)
     except errors as exc:
         if plain is None or ringing is True:
             raise

@@ -275,6 +275,18 @@ STARTS = 2
 EVIDENCE = 10.0
 
 
+def _keeps(plain, res, mode):
+    """(keep, delta AICc, delta AICc of the AR likelihood) of the fit with
+    ringing ``res`` against ``plain`` (:func:`ringing_choice`'s rule)."""
+    from .diagnostics import ar_criteria
+    delta_ar = float(ar_criteria(res)["aicc_ar"] - ar_criteria(plain)["aicc_ar"])
+    delta_raw = float(res.aicc - plain.aicc)
+    best = min(delta_raw, delta_ar)
+    keep = mode is True or (math.isfinite(best) and best < -EVIDENCE
+                            and (res.success or not plain.success))
+    return keep, delta_raw, delta_ar
+
+
 def ringing_choice(plain, res, mode):
     """The fit to report: ``res`` (with ringing) where ``mode`` is True, or
     (``mode="auto"``) where it lowers the AICc of ``plain`` by more than
@@ -294,9 +306,7 @@ def ringing_choice(plain, res, mode):
     a ringing that the fit removes (Hunt--Crossley seed 3004 of the study:
     reduced chi-square 4.68 -> 0.94 while the AR criterion rose by 8.2).
     """
-    from .diagnostics import ar_criteria
-    delta_ar = float(ar_criteria(res)["aicc_ar"] - ar_criteria(plain)["aicc_ar"])
-    delta_raw = float(res.aicc - plain.aicc)
+    keep, delta_raw, delta_ar = _keeps(plain, res, mode)
     traces = {}
     for j in range(len(res._data or [])):
         keys = [f"{k}[{j}]" for k in RINGING_NAMES]
@@ -305,8 +315,7 @@ def ringing_choice(plain, res, mode):
             traces[j] = {"amplitude": float(math.hypot(a, b)), "freq": float(f),
                          "zeta": float(z)}
     best = min(delta_raw, delta_ar)
-    keep = mode is True or (math.isfinite(best) and best < -EVIDENCE and bool(traces)
-                            and (res.success or not plain.success))
+    keep = keep and bool(traces)
     info = {"mode": "auto" if mode == "auto" else "on", "fitted": bool(keep),
             "delta_aicc": delta_raw, "delta_aicc_ar": delta_ar,
             "traces": traces if keep else {}}
