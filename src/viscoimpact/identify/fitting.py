@@ -609,7 +609,8 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
     units = {f"shift[{j}]": "s" for j in range(len(ds))}
     units.update(ringing_units(len(ds)))
 
-    def run(specs, origins):
+    def run(specs, origins, nfev=None):
+        nfev = max_nfev if nfev is None else (nfev if max_nfev is None else min(nfev, max_nfev))
         prob = _Problem(fam, ds, fit_on, separation, specs, origins)
         eng = _Engine(specs, prob.evaluate, timeout)
         common = dict(ndata=prob.obs.size,
@@ -617,8 +618,8 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
                       fit_on=fit_on, m_ref=float(prob.m[0]), scale_covar=scale_covar,
                       data=ds, separation=separation, extra_units=units, problem=prob)
         if backend == "lmfit":
-            return _run_lmfit(fam, eng, common, max_nfev)
-        out = eng.run(max_nfev)
+            return _run_lmfit(fam, eng, common, nfev)
+        out = eng.run(nfev)
         return _finish(fam, eng, *out, **common)
 
     errors = (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError)
@@ -676,8 +677,11 @@ def _hop(res, specs, origins, run, errors, rounds=1):
     starts alone, truth 3).  Measured on that study's first 120 Hunt--Crossley
     traces with ringing (seeds 4000--4119), coverage of n's 95 % interval:
     86.7 % without restarts, 89.2 % with steps of +-2 and +-4 in two rounds
-    from four starts, 88.3 % with these (+-3, one round, two starts) at
-    five fits per fit with ringing instead of up to thirteen."""
+    from four starts, 88.3 % with +-3 in one round from two starts (five fits
+    per fit with ringing instead of up to thirteen), 87.5 % with these: restarts
+    only from inside the bounds and with their evaluations capped (the cost of
+    a wrong family's fit on the numpy path: power-law damped on a
+    standard-solid trace 57 -> 8 s)."""
     import dataclasses
     for _ in range(rounds):
         cov = np.asarray(res._cov_eff, float) if res._cov_eff is not None else None
@@ -691,14 +695,17 @@ def _hop(res, specs, origins, run, errors, rounds=1):
         found = None
         for c in HOPS:
             u = np.asarray(res._u, float) + c * axis
-            with np.errstate(invalid="ignore"):
-                u = np.clip(u, np.where(np.isfinite(eng.lb), eng.lb + 1e-9, -np.inf),
-                            np.where(np.isfinite(eng.ub), eng.ub - 1e-9, np.inf))
+            if not np.all((u > eng.lb) & (u < eng.ub)):
+                continue        # beyond a bound: not a neighbouring minimum
             nat = eng.natural(u)
             sp = [dataclasses.replace(s, start=nat[s.name]) if s.vary and s.name in nat
                   else s for s in specs]
             try:
-                r = run(sp, origins)
+                # a restart far along the axis can reach parameters where the model
+                # is costly (power-law damped on a standard-solid trace, numpy path:
+                # 99 s for one restart against 4 s for the fit): its evaluations are
+                # capped at twice the fit's (nfev counts the Jacobian's rows)
+                r = run(sp, origins, 2 * max(int(res.nfev or 0) // (res.nvarys + 1), 25))
             except errors:
                 continue
             if _better(r, res) and r.chisqr < res.chisqr - 1e-6 * max(res.chisqr, 1.0):
