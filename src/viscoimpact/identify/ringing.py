@@ -42,9 +42,11 @@ error / stated standard error of n):
   where the fit stopped (seed 4008: n = 2.72, chi-square 24.9 against 22.0
   from another start): coverage of n 77.5 % in 80 replicates;
 * the smooth step over two samples (this), with the starts of
-  :func:`ringing_specs_from` and the restarts of the fit: coverage of n 88--89 %
-  (Hunt--Crossley) and 89 % (QLV) in 120 replicates; the study's figures are in
-  docs/identification.md section 8.
+  :func:`ringing_specs_from` and the restarts of the fit: coverage of n
+  87.5--89 % (Hunt--Crossley, by the variant of starts and restarts:
+  ``fitting._hop``) and 89 % (QLV, four starts) in 120 replicates (seeds
+  4000--4119, where the design was chosen); on new seeds (the study's fifth
+  run, docs/identification.md section 8) 82 % (Hunt--Crossley) and 87 % (QLV).
 
 Its parameters are ``ringing_cos[j]``, ``ringing_sin[j]`` [N],
 ``ringing_freq[j]`` [Hz] and ``ringing_zeta[j]`` [-].
