@@ -550,10 +550,11 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         ``ringing_sin[j]`` [N], ``ringing_freq[j]`` [Hz], ``ringing_zeta[j]``).
         The ringing starts at the model's contact start (``shift[j]``), with
         a smooth step over two samples.  The fit without it runs first and
-        gives the starting values: the fit with it runs from two starts (:func:`~viscoimpact.identify.ringing.ringing_specs_from`) and
-        is restarted along the principal axis of its covariance while that
-        lowers the chi-square (:data:`HOPS`); the ``timeout`` applies to each
-        of these fits.  ``"auto"``: keep the ringing only where it lowers
+        gives the starting values: the fit with it runs from two starts
+        (:func:`~viscoimpact.identify.ringing.ringing_specs_from`) and, where
+        the ringing is kept, is restarted along the principal axis of its
+        covariance (:data:`HOPS`); the ``timeout`` applies to each of these
+        fits.  ``"auto"``: keep the ringing only where it lowers
         the AICc by more than 10 (:data:`~viscoimpact.identify.ringing.EVIDENCE`;
         ``diagnostics["ringing"]`` says which was kept and by how much).
         Default False (``viscoimpact fit --ringing`` defaults to ``"auto"``).
