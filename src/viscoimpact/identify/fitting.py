@@ -666,10 +666,10 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
 HOPS = (-3.0, 3.0)
 
 
-def _hop(res, specs, origins, run, errors, rounds=1):
+def _hop(res, specs, origins, run, errors):
     """The fit ``res`` (from ``specs``), restarted along the principal axis of
     its covariance (steps :data:`HOPS` of the axis' standard deviation) and
-    replaced by the best restart while one lowers the chi-square.
+    replaced by the best restart that lowers the chi-square.
 
     Why: with a ringing term the least squares have several minima along the
     ridge of the model's shape against the ringing's first swing; a fit from
@@ -684,38 +684,33 @@ def _hop(res, specs, origins, run, errors, rounds=1):
     a wrong family's fit on the numpy path: power-law damped on a
     standard-solid trace 57 -> 8 s)."""
     import dataclasses
-    for _ in range(rounds):
-        cov = np.asarray(res._cov_eff, float) if res._cov_eff is not None else None
-        if cov is None or not np.all(np.isfinite(cov)):
-            return res
-        w, V = np.linalg.eigh(0.5 * (cov + cov.T))
-        if not w[-1] > 0:
-            return res
-        axis = V[:, -1] * math.sqrt(w[-1])
-        eng = res._eng
-        found = None
-        for c in HOPS:
-            u = np.asarray(res._u, float) + c * axis
-            if not np.all((u > eng.lb) & (u < eng.ub)):
-                continue        # beyond a bound: not a neighbouring minimum
-            nat = eng.natural(u)
-            sp = [dataclasses.replace(s, start=nat[s.name]) if s.vary and s.name in nat
-                  else s for s in specs]
-            try:
-                # a restart far along the axis can reach parameters where the model
-                # is costly (power-law damped on a standard-solid trace, numpy path:
-                # 99 s for one restart against 4 s for the fit): its evaluations are
-                # capped at twice the fit's (nfev counts the Jacobian's rows)
-                r = run(sp, origins, 2 * max(int(res.nfev or 0) // (res.nvarys + 1), 25))
-            except errors:
-                continue
-            if _better(r, res) and r.chisqr < res.chisqr - 1e-6 * max(res.chisqr, 1.0):
-                if found is None or _better(r, found):
-                    found = r
-        if found is None:
-            return res
-        res = found
-    return res
+    cov = np.asarray(res._cov_eff, float) if res._cov_eff is not None else None
+    if cov is None or not np.all(np.isfinite(cov)):
+        return res
+    w, V = np.linalg.eigh(0.5 * (cov + cov.T))
+    if not w[-1] > 0:
+        return res
+    axis = V[:, -1] * math.sqrt(w[-1])
+    eng = res._eng
+    best = res
+    for c in HOPS:
+        u = np.asarray(res._u, float) + c * axis
+        if not np.all((u > eng.lb) & (u < eng.ub)):
+            continue        # beyond a bound: not a neighbouring minimum
+        nat = eng.natural(u)
+        sp = [dataclasses.replace(s, start=nat[s.name]) if s.vary and s.name in nat
+              else s for s in specs]
+        try:
+            # a restart far along the axis can reach parameters where the model
+            # is costly (power-law damped on a standard-solid trace, numpy path:
+            # 99 s for one restart against 4 s for the fit): its evaluations are
+            # capped at twice the fit's (nfev counts the Jacobian's rows)
+            r = run(sp, origins, 2 * max(int(res.nfev or 0) // (res.nvarys + 1), 25))
+        except errors:
+            continue
+        if _better(r, best) and r.chisqr < best.chisqr - 1e-6 * max(best.chisqr, 1.0):
+            best = r
+    return best
 
 
 def _better(a, b):
