@@ -181,7 +181,10 @@ def _compile_namespace(ns):
 def njit(fn=None, **options):
     """Decorator: compile ``fn`` with numba on first use (``cache=True``),
     fall back to plain Python without numba.  ``options`` go to
-    ``numba.njit`` (e.g. ``fastmath=False``, ``error_model="numpy"``)."""
+    ``numba.njit`` (e.g. ``fastmath=False``, ``error_model="numpy"``;
+    ``_nrt=False`` for a kernel that allocates no array: numba then emits no
+    reference counting for its array arguments and views, whose atomic
+    operations were a quarter of the event search's time)."""
     if fn is None:
         return lambda f: _Lazy(f, options)
     return _Lazy(fn, options)

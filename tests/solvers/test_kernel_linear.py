@@ -303,3 +303,45 @@ def test_prony_nearly_repeated_roots_are_handed_back(monkeypatch):
         np.testing.assert_allclose(float(getattr(got, q)), float(getattr(ref, q)), rtol=1e-9,
                                    err_msg=q)
     assert np.isfinite(float(got.duration))
+
+
+# ---------------------------------------------------------------------------
+# the grid's basis carried by a rotation (where the step is the oscillation cap)
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(6))
+def test_basis_carried_by_rotation_equals_the_direct_basis(seed):
+    """``_advance`` (the basis at t carried to t + h by the factors of ``_rot``)
+    against ``_basis`` evaluated at each point, over 16 steps of the event
+    grid's chunk: real terms, an oscillating pair, an over-damped pair and a
+    critically damped one (w2 = 0), each to a few ulp of its envelope per step
+    and per unit of its exponent."""
+    from viscoimpact.solvers._kernel_events import _CHUNK, _advance, _basis, _rot
+    rng = np.random.default_rng(seed)
+    L, K = 2, 3
+    mu = -np.exp(rng.uniform(np.log(1e-1), np.log(1e3), L))
+    beta = np.exp(rng.uniform(np.log(1e-1), np.log(1e2), K))
+    om = np.exp(rng.uniform(np.log(1e0), np.log(1e3), K))
+    w2 = np.array([om[0] ** 2, -min(om[1], 0.9 * beta[1]) ** 2, 0.0])
+    X = np.concatenate([mu, beta, w2, np.zeros(2 * K)])
+    h = 0.1 * np.pi / om[0]                       # the oscillation cap of the pair
+    t = rng.uniform(0.0, 5.0) / om[0]
+    R = np.empty(L + 2 * K)
+    assert _rot(h, X, R, L, K)
+    B = np.empty(L + 2 * K)
+    ref = np.empty(L + 2 * K)
+    _basis(t, X, B, L, K)
+    for _ in range(_CHUNK):
+        _advance(X, R, B, L, K)
+        t = t + h
+        _basis(t, X, ref, L, K)
+        env = np.abs(ref).copy()
+        env[:L] = np.exp(mu * t)
+        e = np.exp(-beta * t)
+        env[L], env[L + K] = e[0], e[0] / om[0]          # C, S of the oscillating pair
+        env[L + K + 2] = e[2] * t                          # S of w2 = 0 is exp(-beta t) t
+        env[L + 2] = e[2]
+        # both sides err by a few ulp per step and per unit of the exponent's
+        # argument (the rounding of t is amplified by it)
+        arg = np.concatenate([np.abs(mu) * t, (beta + np.sqrt(np.abs(w2))) * t,
+                              (beta + np.sqrt(np.abs(w2))) * t])
+        np.testing.assert_array_less(np.abs(B - ref), 4e-15 * (_CHUNK + arg) * env + 1e-300)

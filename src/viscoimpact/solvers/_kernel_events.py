@@ -2,12 +2,20 @@
 
 A case-by-case port of :func:`viscoimpact.solvers.events.find_events` (the
 numpy path, which stays the reference): the same grid (geometric near 0,
-chunks of 32 points whose step is capped by the oscillation step at the start
-of the chunk), the same bracketing of sign changes, local minima and maxima,
-the same safeguarded Newton polish and the same proofs that no crossing can
-follow (:meth:`ExpSum.asymptote_sign_time`) and that the maxima are settled.
-Every history of a case (``x, x', x'', F, F', F''``) is evaluated from one
-shared basis per time.
+chunks of ``events._CHUNK`` points whose step is capped by the oscillation
+step at the start of the chunk), the same bracketing of sign changes, local
+minima and maxima, the same safeguarded Newton polish (started at the secant,
+stopped one step early where the convergence is shown quadratic: the roots
+agree to a few ulp) and the same proofs that no crossing can follow
+(:meth:`ExpSum.asymptote_sign_time`) and that the maxima are settled.  Every
+history of a case (``x, x', x'', F, F', F''``) is evaluated from one shared
+basis per time; where the grid step is the oscillation cap, that basis is
+carried from the previous point by a rotation (:func:`_advance`).
+
+The functions take arrays but allocate none: they are compiled without
+numba's reference counting (``_nrt=False``), whose atomic increments and
+decrements of every array argument were about a quarter of the search's time
+(perf, standard solid).
 
 Cases that the numpy path handles by other means are *handed back*
 (``status != 0``): an envelope that underflows before the crossing (the numpy
@@ -23,11 +31,11 @@ import numpy as np
 
 from .._accel import njit
 
-_CHUNK = 32
+_CHUNK = 16
 _EPS = 2.220446049250313e-16
 _EPS64 = 64 * _EPS
 _TOUCH = 64 * _EPS
-_GROWTH = 0.25
+_GROWTH = 0.5  # events._GROWTH
 _MAX_POINTS = 400_000
 _INF = math.inf
 _NAN = math.nan
@@ -36,7 +44,7 @@ _NAN = math.nan
 OK, LOST, NONFINITE, TOO_LONG = 0, 1, 2, 3
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _fmin(a, b):
     # np.minimum: NaN propagates
     if a != a or b != b:
@@ -44,14 +52,14 @@ def _fmin(a, b):
     return a if a <= b else b
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _fmax(a, b):
     if a != a or b != b:
         return _NAN
     return a if a >= b else b
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _sign(x):
     if x > 0.0:
         return 1.0
@@ -69,7 +77,7 @@ def _sign(x):
 #   B (L + 2K): exp(mu t) (L), the pair basis C~, S~ (K each)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _basis(t, X, B, L, K):
     """``exp(mu t)`` and the pair basis of :func:`expsum._pair_basis` at ``t``."""
     for j in range(L):
@@ -101,7 +109,64 @@ def _basis(t, X, B, L, K):
                 B[L + K + k] = g * 0.5 * (1.0 - em) / (om if om > 0.0 else 1.0)
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _rot(h, X, R, L, K):
+    """Factors that carry the basis from ``t`` to ``t + h`` (:func:`_advance`)
+    into ``R``: ``exp(mu h)`` (L), then per pair ``exp(-beta h) c`` and
+    ``exp(-beta h) s`` (K each) with ``c, s = cos(om h), sin(om h)/om``
+    (``cosh``, ``sinh(om h)/om`` for ``w2 < 0``; ``1, h`` for ``w2 = 0``).
+    Returns False where a factor is not finite (the caller then evaluates)."""
+    for j in range(L):
+        R[j] = math.exp(X[j] * h)
+    for k in range(K):
+        b = X[L + k]
+        w = X[L + K + k]
+        eb = math.exp(-b * h)
+        if w > 0.0:
+            om = math.sqrt(w)
+            c = math.cos(om * h)
+            so = math.sin(om * h) / om
+        elif w < 0.0:
+            om = math.sqrt(-w)
+            c = math.cosh(om * h)
+            so = math.sinh(om * h) / om
+        else:
+            c = 1.0
+            so = h
+        R[L + k] = eb * c
+        R[L + K + k] = eb * so
+        if not (math.isfinite(R[L + k]) and math.isfinite(R[L + K + k])):
+            return False
+    return True
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _advance(X, R, B, L, K):
+    """The basis ``B`` at ``t`` carried to ``t + h`` by the factors ``R`` of
+    :func:`_rot`: ``C' = e c C - w2 e s S``, ``S' = e c S + e s C``."""
+    for j in range(L):
+        B[j] = B[j] * R[j]
+    for k in range(K):
+        C = B[L + k]
+        S = B[L + K + k]
+        ec = R[L + k]
+        es = R[L + K + k]
+        B[L + k] = ec * C - X[L + K + k] * es * S
+        B[L + K + k] = ec * S + es * C
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _size(h, t, H, B, L, K):
+    """Sum of the magnitudes of the terms of history ``h`` at ``t`` (basis ``B``)."""
+    out = abs(H[h, 0]) + abs(H[h, 1] * t)
+    for j in range(L):
+        out += abs(H[h, 2 + j] * B[j])
+    for k in range(K):
+        out += abs(H[h, 2 + L + k] * B[L + k]) + abs(H[h, 2 + L + K + k] * B[L + K + k])
+    return out
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _comb(h, t, H, B, L, K):
     """History ``h`` (row of ``H``) from a basis ``B`` at ``t``."""
     out = H[h, 0] + H[h, 1] * t
@@ -120,13 +185,13 @@ def _comb(h, t, H, B, L, K):
     return out
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _eval(h, t, H, X, B, L, K):
     _basis(t, X, B, L, K)
     return _comb(h, t, H, B, L, K)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _rates(X, L, K):
     """gam and smax of :meth:`ExpSum._rates` into ``X``."""
     for k in range(K):
@@ -139,7 +204,7 @@ def _rates(X, L, K):
             X[L + 3 * K + k] = _INF
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _tbound(h, t, H, X, L, K, xl, xk):
     r""":meth:`ExpSum.transient_bound` of history ``h`` at ``t``, leaving out
     the real term ``xl`` and the pair ``xk`` (-1: none)."""
@@ -180,13 +245,13 @@ def _tbound(h, t, H, X, L, K, xl, xk):
     return out
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _tol(h, t, H, X, L, K):
     """Round-off level of history ``h`` at ``t`` (as in find_events)."""
     return _EPS64 * (abs(H[h, 0]) + _tbound(h, t, H, X, L, K, -1, -1))
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _slowest(h, H, X, L, K, xl, xk):
     r = _INF
     for j in range(L):
@@ -198,7 +263,7 @@ def _slowest(h, H, X, L, K, xl, xk):
     return r
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _fastest(h, H, X, L, K):
     r = 0.0
     for j in range(L):
@@ -210,7 +275,7 @@ def _fastest(h, H, X, L, K):
     return r
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _osc_step(h, t, H, X, L, K):
     """:meth:`ExpSum.oscillation_step` (fraction 0.1) of history ``h``."""
     if K == 0:
@@ -233,7 +298,7 @@ def _osc_step(h, t, H, X, L, K):
     return hmin
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _never(h, t, H, X, L, K):
     """:meth:`ExpSum.asymptote_sign_time` of history ``h`` at ``t``."""
     c0 = H[h, 0]
@@ -290,14 +355,24 @@ def _never(h, t, H, X, L, K):
     return False
 
 
-@njit(error_model="numpy")
-def _polish(h, ta, tb, fa, H, X, B, L, K):
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _polish(h, ta, tb, fa, fb, H, X, B, L, K):
     """:func:`events.polish_root` (rtol 2e-15, 100 iterations) of history
-    ``h``, whose derivative is row ``h + 1``; ``fa`` is its value at ``ta``
-    (known to the caller: the same number polish_root computes)."""
+    ``h``, whose derivative is row ``h + 1``; ``fa``, ``fb`` are its values
+    at ``ta``, ``tb`` (known to the caller).  Unlike polish_root, the first
+    point is the secant's (the midpoint if that is not inside the bracket),
+    and the iteration also stops when two Newton steps in a row show
+    quadratic convergence whose next error, ``|step|^3 / |previous step|^2``,
+    is below a quarter of the tolerance: about two evaluations fewer per
+    root; the root is the same to a few ulp."""
     rtol = 2e-15
     sa = _sign(fa)
     t = 0.5 * (ta + tb)
+    if fa != fb and math.isfinite(fa) and math.isfinite(fb):
+        ts = ta + (tb - ta) * (fa / (fa - fb))
+        if _fmin(ta, tb) < ts < _fmax(ta, tb):
+            t = ts
+    prev = _INF                       # the previous Newton step (inf: none)
     for _ in range(100):
         _basis(t, X, B, L, K)
         ft = _comb(h, t, H, B, L, K)
@@ -315,15 +390,18 @@ def _polish(h, ta, tb, fa, H, X, B, L, K):
         bad = (not small) and ((not math.isfinite(tn)) or tn <= lo or tn >= hi)
         if bad:
             tn = 0.5 * (a + b)
+        elif prev < _INF and abs(step) ** 3 <= 0.25 * rtol * abs(t) * prev * prev:
+            small = True
         if ft == 0.0 or small or hi - lo <= rtol * abs(t):
             if ft == 0.0:
                 return t
             return min(max(tn, lo), hi)
+        prev = _INF if bad else abs(step)
         t = tn
     return 0.5 * (ta + tb)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _derivs(H, X, L, K, base):
     """Rows base+1, base+2 of ``H``: the derivatives of row ``base``."""
     for h in (base + 1, base + 2):
@@ -344,13 +422,15 @@ def _derivs(H, X, L, K, base):
 _X, _V, _AX, _F, _DF, _DDF = 0, 1, 2, 3, 4, 5
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def events_one(sep_force, H, X, B, L, K, W, out):
     """Events of one case (packed arrays ``H``, ``X``, ``B``, see above).
-    ``W`` (6, 33) is scratch.  Writes t_c, x_m, t_m, F_M, t_M into ``out``
+    ``W`` (7, _CHUNK + 1) is scratch (row 6: the factors of :func:`_rot`).  Writes t_c, x_m, t_m, F_M, t_M into ``out``
     and returns the status."""
     tg = _F if sep_force else _X
-    T, Y, DY, V, DF, TOL = W[0], W[1], W[2], W[3], W[4], W[5]
+    T, Y, DY, V, DF, TOL, R = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
+    nrot = L + 2 * K
+    prev_cap = False
     scale = _fmax(_fastest(_X, H, X, L, K), _fastest(_F, H, X, L, K))
     if not scale > 0.0:
         scale = 1.0
@@ -379,7 +459,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
         d0 = dF_0 if which == 0 else v_0
         d1 = dF_prev if which == 0 else v_prev
         if d0 > 0.0 and d1 <= 0.0:
-            tt = _polish(fn, 0.0, t0, d0, H, X, B, L, K)
+            tt = _polish(fn, 0.0, t0, d0, d1, H, X, B, L, K)
             val = _eval(fn - 1, tt, H, X, B, L, K)
             if which == 0:
                 if val > F_M:
@@ -406,14 +486,30 @@ def events_one(sep_force, H, X, B, L, K, W, out):
         first_down = _CHUNK + 1
         ncol = _CHUNK
         tcur = t_prev
+        # where the step is the cap, the basis is carried from the previous
+        # point by a rotation (_advance: no exp, cos, sin per point), except
+        # where the target is within 1e-11 of its terms' size (near a crossing
+        # or a touch): there it is evaluated, as it is at the chunk's start
+        rot = 0                         # 0: factors not computed, 1: ready, -1: not usable
         for j in range(1, _CHUNK + 1):
-            tcur = tcur + _fmin(_GROWTH * tcur, hcap)
+            step = _fmin(_GROWTH * tcur, hcap)
+            tcur = tcur + step
             T[j] = tcur
-            _basis(tcur, X, B, L, K)
+            direct = True
+            if j > 1 and step == hcap and prev_cap and rot >= 0 and nrot <= R.shape[0]:
+                if rot == 0:
+                    rot = 1 if _rot(hcap, X, R, L, K) else -1
+                if rot == 1:
+                    _advance(X, R, B, L, K)
+                    yj = _comb(tg, tcur, H, B, L, K)
+                    direct = not abs(yj) > 1e-11 * _size(tg, tcur, H, B, L, K)
+            if direct:
+                _basis(tcur, X, B, L, K)
+            prev_cap = step == hcap
             Y[j] = _comb(tg, tcur, H, B, L, K)
             DY[j] = _comb(tg + 1, tcur, H, B, L, K)
             V[j] = _comb(_V, tcur, H, B, L, K)
-            DF[j] = _comb(_DF, tcur, H, B, L, K)
+            DF[j] = DY[j] if tg == _F else _comb(_DF, tcur, H, B, L, K)
             TOL[j] = _tol(tg, tcur, H, X, L, K) if Y[j] < 0.0 else _INF
             if not pm and (Y[j] < -TOL[j]) and not (Y[j - 1] < -TOL[j - 1]):
                 first_down = j - 1
@@ -430,28 +526,31 @@ def events_one(sep_force, H, X, B, L, K, W, out):
         ta = _NAN
         tb = _NAN
         ya = _NAN
+        yb = _NAN
         if has:
             lc = first_down - (1 if Y[first_down] <= 0.0 else 0)
             lc = lc if lc > 0 else 0
             ta = T[lc]
             ya = Y[lc]
             tb = T[first_down + 1]
+            yb = Y[first_down + 1]
         if not pm:
             # local minima of the target before the first plain crossing
             for c in range(min(first_down, _CHUNK)):
                 if DY[c] < 0.0 and DY[c + 1] >= 0.0 and Y[c] > 0.0 and Y[c + 1] > 0.0:
-                    tmin = _polish(tg + 1, T[c], T[c + 1], DY[c], H, X, B, L, K)
+                    tmin = _polish(tg + 1, T[c], T[c + 1], DY[c], DY[c + 1], H, X, B, L, K)
                     ymin = _eval(tg, tmin, H, X, B, L, K)
                     if ymin < -_tol(tg, T[c], H, X, L, K):
                         cross_col = c
                         ta = T[c]
                         ya = Y[c]
                         tb = tmin
+                        yb = ymin
                         has = True
                         break
         tc = _INF
         if has:
-            tc = _polish(tg, ta, tb, ya, H, X, B, L, K)
+            tc = _polish(tg, ta, tb, ya, yb, H, X, B, L, K)
         # maxima candidates before (and at) the crossing
         limit_col = cross_col if has else _CHUNK + 1
         v_tc = _NAN
@@ -475,7 +574,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
                     t_right = T[c + 1]
                     dd_right = D[c + 1]
                 if D[c] > 0.0 and dd_right <= 0.0:
-                    tt = _polish(fn, T[c], t_right, D[c], H, X, B, L, K)
+                    tt = _polish(fn, T[c], t_right, D[c], dd_right, H, X, B, L, K)
                     val = _eval(fn - 1, tt, H, X, B, L, K)
                     if val != val:
                         nan = True      # numpy sorts NaN last: no update
@@ -547,7 +646,7 @@ def events_kernel(sep_force, mu, beta, w2, xc0, xc1, xa, xP, xQ, Fc0, Fc1, Fa, F
     H = np.empty((6, 2 + L + 2 * K))
     X = np.empty(L + 4 * K)
     B = np.empty(L + 2 * K)
-    W = np.empty((6, _CHUNK + 1))
+    W = np.empty((7, _CHUNK + 1))
     out = np.empty(5)
     for i in range(N):
         load_case(i, mu, beta, w2, xc0, xc1, xa, xP, xQ, Fc0, Fc1, Fa, FP, FQ, H, X, L, K)
@@ -557,7 +656,7 @@ def events_kernel(sep_force, mu, beta, w2, xc0, xc1, xa, xP, xQ, Fc0, Fc1, Fa, F
             res[i, q] = out[q] if st == OK else _NAN
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def load_case(i, mu, beta, w2, xc0, xc1, xa, xP, xQ, Fc0, Fc1, Fa, FP, FQ, H, X, L, K):
     """Pack case ``i`` of the ExpSums of x and F into ``H`` and ``X``."""
     for j in range(L):

@@ -50,7 +50,7 @@ def width_of(n):
     return 4 + 2 * lmax_of(n) + 4 * KMAX
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _cubic(a, b, c, out):
     """:func:`linear._cubic_factor` of one cubic: out = (mu, p, r)."""
     size = max(max(abs(a), math.sqrt(abs(b))), np.cbrt(abs(c)))
@@ -94,13 +94,13 @@ def _cubic(a, b, c, out):
     out[2] = math.ldexp(r, 2 * e)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _qmul(a1, a0, b1, b0, p, r):
     c = a1 * b1
     return a1 * b0 + a0 * b1 - c * p, a0 * b0 - c * r
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _qscale(a1, a0, L, sig):
     m = max(abs(a1) * sig, abs(a0))
     if not (m > 0.0 and math.isfinite(m)):
@@ -108,7 +108,7 @@ def _qscale(a1, a0, L, sig):
     return a1 / m, a0 / m, L + math.log(m)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _lscale(v, L):
     m = abs(v)
     if not (m > 0.0 and math.isfinite(m)):
@@ -116,14 +116,14 @@ def _lscale(v, L):
     return v / m, L + math.log(m)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _qmulscale(a1, a0, b1, b0, p, r, L, sig):
     """:func:`_qscale` of :func:`_qmul` (linear._qscale(_qmul(...)))."""
     c1, c0 = _qmul(a1, a0, b1, b0, p, r)
     return _qscale(c1, c0, L, sig)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _num_mod(p, r, sig, v0, g, lam, n):
     """``(v0 s + g) prod (s + lam_i)`` modulo ``s^2 + p s + r``, log-scaled."""
     a1, a0, L = _qmulscale(0.0, 1.0, v0, g, p, r, 0.0, sig)
@@ -132,7 +132,7 @@ def _num_mod(p, r, sig, v0, g, lam, n):
     return a1, a0, L
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _num_at(mu, v0, g, lam, n):
     v, L = _lscale(1.0 * (v0 * mu + g), 0.0)
     for i in range(n):
@@ -151,7 +151,7 @@ _GAP = 1e-2
 _SPAN = 1e8
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _hval(u, sg, a, c, kc, lam, kap, n, beta, kinf):
     r"""``h(u) = (s + a) g(s)`` and ``dh/du`` at ``s = -a + sg u``, with
     ``g(s) = s + beta + kinf/s + sum_i kap_i/(s + lam_i)`` and the anchor
@@ -173,7 +173,7 @@ def _hval(u, sg, a, c, kc, lam, kap, n, beta, kinf):
     return sg * u * R + kc, sg * R + u * dR
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _interval_root(lo, hi, ilo, ihi, lam, kap, n, beta, kinf):
     """A root of ``g`` in ``(-hi, -lo)`` (``g(-hi+) = +inf``, ``g(-lo-) =
     -inf``; ``ilo = -1``: ``lo = 0``, the pole of ``kinf/s``).  Bracketed
@@ -221,7 +221,7 @@ def _interval_root(lo, hi, ilo, ihi, lam, kap, n, beta, kinf):
     return root, off, True
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _residual(z, lam, kap, n, beta, kinf):
     """Relative residual of ``z`` in ``g`` (its terms' magnitudes as scale)."""
     val = z + beta
@@ -237,7 +237,7 @@ def _residual(z, lam, kap, n, beta, kinf):
     return abs(val) / size
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def prony_roots(kinf, beta, kap0, lam0, n, srt, lin, quad):
     """Roots of the characteristic polynomial of a Prony series (unit mass,
     the scaled units of :func:`expsum_one`): ``kinf``, ``beta`` = b/m,
@@ -335,7 +335,7 @@ def prony_roots(kinf, beta, kap0, lam0, n, srt, lin, quad):
     return 0, nl
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
     """ExpSum of ``x`` of one case into ``xo``: [c0, c1, L, K, mu (lmax),
     a (lmax), beta, w2, P, Q (KMAX each)], lmax from the length of ``xo``;
@@ -380,7 +380,10 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
         quad[0, 0], quad[0, 1], quad[0, 2] = p, r, w2
         nq = 1
     else:                               # d == 3
-        M = np.zeros((3, 3))
+        M = quad                        # scratch (quad is written after the cubic)
+        for i in range(3):
+            for j in range(3):
+                M[i, j] = 0.0
         if z == 1:
             M[0, 1] = 1.0
             M[1, 0] = math.ldexp(-kinf / m, -2 * e)
@@ -401,7 +404,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
         det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
                - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
                + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-        cf = np.empty(3)
+        cf = lin                        # scratch (lin[0] is written after)
         _cubic(-tr, m2, -det, cf)
         mu, p, r = cf[0], cf[1], cf[2]
         if not (math.isfinite(mu) and math.isfinite(p) and math.isfinite(r) and mu != 0.0):
@@ -516,7 +519,7 @@ def expsum_kernel(kinf, b, k, tau, m, v0, g, xo, status):
                                srt, xo[i])
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", _nrt=False)
 def _load_xo(xo, m, g, H, X):
     """Pack the ExpSum ``xo`` of x and that of F = m (g - x'') (the
     coefficients of numpy's ``x.derivative(2).scale(-m, m g)``) into ``H``,
@@ -568,7 +571,7 @@ def characteristics_kernel(sep_force, kinf, b, k, tau, m, v0, g, res, status):
     lin = np.empty(n + 4)
     srt = np.empty((4, max(n, 1)))
     xo = np.empty(4 + 2 * LMAX + 4 * KMAX)
-    W = np.empty((6, _CHUNK + 1))
+    W = np.empty((7, _CHUNK + 1))
     out = np.empty(5)
     H = np.empty((6, 2 + LMAX + 2 * KMAX))
     X = np.empty(LMAX + 4 * KMAX)

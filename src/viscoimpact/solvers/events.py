@@ -28,7 +28,12 @@ from .envelope import envelope_positive, envelope_sup
 
 __all__ = ["find_events", "polish_root"]
 
-_CHUNK = 32
+#: grid points per chunk: 16 since the growth is 0.5 (32 at 0.25 before), so a
+#: chunk spans about the same factor of time (1.5**16 ~ 657, 1.25**32 ~ 1262)
+#: and the proof that no crossing follows comes as soon: with 32 points at
+#: 0.5, the force of a critically damped Maxwell impact underflowed inside a
+#: chunk before that proof was tried
+_CHUNK = 16
 _EPS64 = 64 * np.finfo(float).eps
 #: a crossing's tolerance over the relative round-off shown at t = 0 (the
 #: terms' errors need not cancel at later times as they do there)
@@ -36,8 +41,10 @@ _SAFETY = 8.0
 #: geometric growth of the grid step (relative to t) before the step is capped
 #: by the oscillation step; sign changes of real-exponential terms are
 #: separated by more than this on a logarithmic scale, and every bracket is
-#: polished, so the ratio only needs to resolve, not to be accurate
-_GROWTH = 0.25
+#: polished, so the ratio only needs to resolve, not to be accurate.  0.5
+#: since issue 17 (0.25 before): see docs/performance.md for the check that
+#: both find the same events
+_GROWTH = 0.5
 _MAX_POINTS = 400_000
 #: grid points after a round-off touch of the target (a local minimum within
 #: round-off of zero) beyond which a case that has neither crossed nor proven
