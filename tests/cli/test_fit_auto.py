@@ -158,16 +158,17 @@ def test_bounds_are_respected_and_a_bound_hit_is_flagged(traces, capsys):
 
 def test_fix_applies_to_the_models_that_have_the_parameter(traces, capsys):
     """With several models, --fix n=3 holds n of Hunt-Crossley (and Hertz); the linear
-    model has no n and is fitted as usual."""
+    model has no n and is fitted as usual.  (``--ringing off``: the ringing is not the
+    point here, and its fits of a Hunt-Crossley trace took ~50 s of the suite's numpy
+    path; the ringing with --fix is in test_ringing.py.)"""
     path, _ = traces["hunt-crossley"]
     o = run_json(capsys, ["fit", path, "--m", M, "--h0", H0, "--model",
-                          "hunt-crossley,kelvin-voigt", "--fix", "n=3"])
+                          "hunt-crossley,kelvin-voigt", "--fix", "n=3", "--ringing", "off"])
     rows = {r["model"]: r for r in o["ranking"]}
     assert rows["hunt-crossley"]["params"]["n"] == 3.0 and rows["hunt-crossley"]["nvarys"] == 3
-    # k, b and the time shift, and the four of the ringing term where it was kept (the
-    # wrong model's misfit can look like one)
+    # k, b and the time shift
     kv = rows["kelvin-voigt"]
-    assert kv["nvarys"] == 3 + (4 if kv["ringing"] else 0) and "n" not in kv["params"]
+    assert kv["nvarys"] == 3 and not kv["ringing"] and "n" not in kv["params"]
     assert o["best"] == "hunt-crossley" and "n" not in o["intervals"]
 
 
