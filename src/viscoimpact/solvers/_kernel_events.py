@@ -364,7 +364,8 @@ def _polish(h, ta, tb, fa, fb, H, X, B, L, K):
     and the iteration also stops when two Newton steps in a row show
     quadratic convergence whose next error, ``|step|^3 / |previous step|^2``,
     is below a quarter of the tolerance: about two evaluations fewer per
-    root; the root is the same to a few ulp."""
+    root; the root is the same to a few ulp.  Returns the root, the last
+    point evaluated, the history and its derivative there (:func:`_at_root`)."""
     rtol = 2e-15
     sa = _sign(fa)
     t = 0.5 * (ta + tb)
@@ -394,11 +395,24 @@ def _polish(h, ta, tb, fa, fb, H, X, B, L, K):
             small = True
         if ft == 0.0 or small or hi - lo <= rtol * abs(t):
             if ft == 0.0:
-                return t
-            return min(max(tn, lo), hi)
+                return t, t, ft, dft
+            return min(max(tn, lo), hi), t, ft, dft
         prev = _INF if bad else abs(step)
         t = tn
-    return 0.5 * (ta + tb)
+    return 0.5 * (ta + tb), _NAN, _NAN, _NAN
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _at_root(h, root, t, ft, dft, H, X, B, L, K):
+    """History ``h`` at the ``root`` of its derivative found by :func:`_polish`
+    (which returned ``root, t, ft, dft``; ``B`` still holds the basis at its last
+    point ``t``): ``h(t) + ft d + dft d^2 / 2`` with ``d = root - t``, a Newton
+    step or less (error O(d^3), below round-off); evaluated at ``root`` where
+    the polish did not converge (``t`` NaN)."""
+    if t != t:
+        return _eval(h, root, H, X, B, L, K)
+    d = root - t
+    return _comb(h, t, H, B, L, K) + d * (ft + 0.5 * d * dft)
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -459,8 +473,8 @@ def events_one(sep_force, H, X, B, L, K, W, out):
         d0 = dF_0 if which == 0 else v_0
         d1 = dF_prev if which == 0 else v_prev
         if d0 > 0.0 and d1 <= 0.0:
-            tt = _polish(fn, 0.0, t0, d0, d1, H, X, B, L, K)
-            val = _eval(fn - 1, tt, H, X, B, L, K)
+            tt, tl, fl, dfl = _polish(fn, 0.0, t0, d0, d1, H, X, B, L, K)
+            val = _at_root(fn - 1, tt, tl, fl, dfl, H, X, B, L, K)
             if which == 0:
                 if val > F_M:
                     F_M = val
@@ -538,7 +552,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
             # local minima of the target before the first plain crossing
             for c in range(min(first_down, _CHUNK)):
                 if DY[c] < 0.0 and DY[c + 1] >= 0.0 and Y[c] > 0.0 and Y[c + 1] > 0.0:
-                    tmin = _polish(tg + 1, T[c], T[c + 1], DY[c], DY[c + 1], H, X, B, L, K)
+                    tmin = _polish(tg + 1, T[c], T[c + 1], DY[c], DY[c + 1], H, X, B, L, K)[0]
                     ymin = _eval(tg, tmin, H, X, B, L, K)
                     if ymin < -_tol(tg, T[c], H, X, L, K):
                         cross_col = c
@@ -550,7 +564,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
                         break
         tc = _INF
         if has:
-            tc = _polish(tg, ta, tb, ya, yb, H, X, B, L, K)
+            tc = _polish(tg, ta, tb, ya, yb, H, X, B, L, K)[0]
         # maxima candidates before (and at) the crossing
         limit_col = cross_col if has else _CHUNK + 1
         v_tc = _NAN
@@ -574,8 +588,8 @@ def events_one(sep_force, H, X, B, L, K, W, out):
                     t_right = T[c + 1]
                     dd_right = D[c + 1]
                 if D[c] > 0.0 and dd_right <= 0.0:
-                    tt = _polish(fn, T[c], t_right, D[c], dd_right, H, X, B, L, K)
-                    val = _eval(fn - 1, tt, H, X, B, L, K)
+                    tt, tl, fl, dfl = _polish(fn, T[c], t_right, D[c], dd_right, H, X, B, L, K)
+                    val = _at_root(fn - 1, tt, tl, fl, dfl, H, X, B, L, K)
                     if val != val:
                         nan = True      # numpy sorts NaN last: no update
                     elif not found or val >= best_v:
