@@ -345,3 +345,11 @@ def test_basis_carried_by_rotation_equals_the_direct_basis(seed):
         arg = np.concatenate([np.abs(mu) * t, (beta + np.sqrt(np.abs(w2))) * t,
                               (beta + np.sqrt(np.abs(w2))) * t])
         np.testing.assert_array_less(np.abs(B - ref), 4e-15 * (_CHUNK + arg) * env + 1e-300)
+
+
+def test_the_kernel_walks_the_grid_of_the_numpy_path():
+    """The grid constants are defined twice (the modules cannot import each other
+    at import time): they must be the same."""
+    from viscoimpact.solvers import _kernel_events as ke
+    from viscoimpact.solvers import events as ev
+    assert (ke._CHUNK, ke._GROWTH, ke._MAX_POINTS) == (ev._CHUNK, ev._GROWTH, ev._MAX_POINTS)

@@ -31,12 +31,14 @@ import numpy as np
 
 from .._accel import njit
 
+#: the grid of the numpy path (events._CHUNK, _GROWTH, _MAX_POINTS; not imported:
+#: events imports this module; tests/solvers/test_kernel_linear.py holds them equal)
 _CHUNK = 16
+_GROWTH = 0.5
+_MAX_POINTS = 400_000
 _EPS = 2.220446049250313e-16
 _EPS64 = 64 * _EPS
 _TOUCH = 64 * _EPS
-_GROWTH = 0.5  # events._GROWTH
-_MAX_POINTS = 400_000
 _INF = math.inf
 _NAN = math.nan
 
@@ -439,11 +441,12 @@ _X, _V, _AX, _F, _DF, _DDF = 0, 1, 2, 3, 4, 5
 @njit(error_model="numpy", _nrt=False)
 def events_one(sep_force, H, X, B, L, K, W, out):
     """Events of one case (packed arrays ``H``, ``X``, ``B``, see above).
-    ``W`` (7, _CHUNK + 1) is scratch (row 6: the factors of :func:`_rot`).  Writes t_c, x_m, t_m, F_M, t_M into ``out``
-    and returns the status."""
+    ``W`` (7, _CHUNK + 1) is scratch (row 6: the factors of :func:`_rot`).
+    Writes t_c, x_m, t_m, F_M, t_M into ``out`` and returns the status."""
     tg = _F if sep_force else _X
     T, Y, DY, V, DF, TOL, R = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
-    nrot = L + 2 * K
+    # the rotation's factors fit in R (-1: never rotate)
+    rot_fits = 0 if L + 2 * K <= R.shape[0] else -1
     prev_cap = False
     scale = _fmax(_fastest(_X, H, X, L, K), _fastest(_F, H, X, L, K))
     if not scale > 0.0:
@@ -504,23 +507,23 @@ def events_one(sep_force, H, X, B, L, K, W, out):
         # point by a rotation (_advance: no exp, cos, sin per point), except
         # where the target is within 1e-11 of its terms' size (near a crossing
         # or a touch): there it is evaluated, as it is at the chunk's start
-        rot = 0                         # 0: factors not computed, 1: ready, -1: not usable
+        rot = rot_fits                  # 0: factors not computed, 1: ready, -1: not usable
         for j in range(1, _CHUNK + 1):
             step = _fmin(_GROWTH * tcur, hcap)
             tcur = tcur + step
             T[j] = tcur
             direct = True
-            if j > 1 and step == hcap and prev_cap and rot >= 0 and nrot <= R.shape[0]:
+            if j > 1 and step == hcap and prev_cap and rot >= 0:
                 if rot == 0:
                     rot = 1 if _rot(hcap, X, R, L, K) else -1
                 if rot == 1:
                     _advance(X, R, B, L, K)
-                    yj = _comb(tg, tcur, H, B, L, K)
-                    direct = not abs(yj) > 1e-11 * _size(tg, tcur, H, B, L, K)
+                    Y[j] = _comb(tg, tcur, H, B, L, K)
+                    direct = not abs(Y[j]) > 1e-11 * _size(tg, tcur, H, B, L, K)
             if direct:
                 _basis(tcur, X, B, L, K)
+                Y[j] = _comb(tg, tcur, H, B, L, K)
             prev_cap = step == hcap
-            Y[j] = _comb(tg, tcur, H, B, L, K)
             DY[j] = _comb(tg + 1, tcur, H, B, L, K)
             V[j] = _comb(_V, tcur, H, B, L, K)
             DF[j] = DY[j] if tg == _F else _comb(_DF, tcur, H, B, L, K)
