@@ -438,6 +438,41 @@ def _derivs(H, X, L, K, base):
 _X, _V, _AX, _F, _DF, _DDF = 0, 1, 2, 3, 4, 5
 
 
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _sup0(h, H, X, L, K):
+    """:func:`events._sup0` of history ``h`` (a derivative row)."""
+    return abs(H[h, 0]) + _tbound(h, 0.0, H, X, L, K, -1, -1)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _proven_start(t0, tg, H, X, B, L, K):
+    """:func:`events._proven_start` (``B``: the basis at 0); rows ``_V``,
+    ``_DF`` and the target ``tg`` with its two derivatives."""
+    for j in range(L):
+        if X[j] > 0.0:
+            return t0
+    for k in range(K):
+        if X[L + 2 * K + k] < 0.0:
+            return t0
+    free = _INF
+    for g in (_V, _DF):
+        g0 = _comb(g, 0.0, H, B, L, K)
+        if abs(g0) > _tol(g, 0.0, H, X, L, K):
+            free = _fmin(free, abs(g0) / _sup0(g + 1, H, X, L, K))
+        else:
+            free = 0.0
+    y0 = _comb(tg, 0.0, H, B, L, K)
+    y1 = _comb(tg + 1, 0.0, H, B, L, K)
+    if not abs(y0) > _tol(tg, 0.0, H, X, L, K):
+        ty = 2.0 * y1 / _sup0(tg + 2, H, X, L, K) if y1 > 0.0 else 0.0
+    else:
+        ty = y0 / _sup0(tg + 1, H, X, L, K) if y0 > 0.0 else 0.0
+    t1 = 0.5 * _fmin(free, ty)
+    if math.isfinite(t1) and t1 > t0:
+        return t1
+    return t0
+
+
 @njit(error_model="numpy", _nrt=False)
 def events_one(sep_force, H, X, B, L, K, W, out):
     """Events of one case (packed arrays ``H``, ``X``, ``B``, see above).
@@ -457,6 +492,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
     F0 = _comb(_F, 0.0, H, B, L, K)
     dF_0 = _comb(_DF, 0.0, H, B, L, K)
     v_0 = _comb(_V, 0.0, H, B, L, K)
+    t0 = _proven_start(t0, tg, H, X, B, L, K)
     F_M = _fmax(F0, 0.0)
     t_M = 0.0
     _basis(t0, X, B, L, K)

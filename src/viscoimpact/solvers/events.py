@@ -216,8 +216,12 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
     scale = np.maximum.reduce([s.fastest_rate() for s in (x, F)])
     scale = np.where(scale > 0, scale, 1.0)
     # F(t) = F(0) + F'(0) t + O((scale t)^2): at 1e-2/scale the sign is that of
-    # the initial slope, far above round-off
-    t0 = np.full(N, 1e-2) / scale if t_start is None else np.asarray(t_start, float)
+    # the initial slope, far above round-off; later where no event can come
+    # before a later time (_proven_start)
+    if t_start is None:
+        t0 = _proven_start(np.full(N, 1e-2) / scale, target, dtarget, x, v, a_, dF, ddF, rtol)
+    else:
+        t0 = np.asarray(t_start, float)
     t_c = np.full(N, np.nan)
     # best maxima, starting from t = 0
     x_m = np.zeros(N)
@@ -442,6 +446,45 @@ def _find_events_numpy(target, dtarget, x, v, F, dF, ddF, *, t_start=None, t_end
                     "the parameters are probably outside the supported range")
     t_touch[np.isfinite(t_c) | (not touch_ok)] = np.nan   # (kept: stuck, or t_c = inf)
     return dict(t_c=t_c, x_m=x_m, t_m=t_m, F_M=F_M, t_M=t_M, touch=t_touch, tol=rtol)
+
+
+def _sup0(s):
+    """A bound of ``|s(t)|`` over ``t >= 0`` for a derivative history ``s``
+    (``c1 = 0``) whose real exponents are not positive."""
+    return np.abs(s.c0) + s.transient_bound(np.zeros(s.n))
+
+
+def _proven_start(t0, target, dtarget, x, v, a_, dF, ddF, rtol):
+    r"""Where the grid starts: ``t0``, or later where no event can come before.
+
+    With :math:`M_1 \ge \sup_{t \ge 0}|g'|`, a history ``g`` keeps the sign
+    of :math:`g(0) \ne 0` on :math:`[0, |g(0)|/M_1)`; a target that starts at
+    zero (within its round-off) and rises, :math:`y(t) \ge y'(0) t - M_2
+    t^2/2 > 0` on :math:`(0, 2 y'(0)/M_2)`.  No crossing of the target, no zero
+    of ``v`` or ``F'`` (no maximum) and no touch can then come before half the
+    least of these times (the half: far from round-off), and the grid starts
+    there instead of at ``t0`` where that is later.  The maxima on
+    ``(0, t_start]`` are then at its ends.  Not used where a real exponent is
+    positive or a pair grows (the bounds assume decaying terms)."""
+    z = np.zeros(target.n)
+    free = np.full(target.n, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for g, dg in ((v, a_), (dF, ddF)):
+            g0 = g(z)
+            shown = np.abs(g0) > rtol * (np.abs(g.c0) + g.transient_bound(z))
+            free = np.minimum(free, np.where(shown, np.abs(g0) / _sup0(dg), 0.0))
+        d2 = dtarget.derivative()
+        y0, y1 = target(z), dtarget(z)
+        zero = ~(np.abs(y0) > rtol * (np.abs(target.c0) + target.transient_bound(z)))
+        ty = np.where(zero, np.where(y1 > 0, 2.0 * y1 / _sup0(d2), 0.0),
+                      np.where(y0 > 0, y0 / _sup0(dtarget), 0.0))
+        t1 = 0.5 * np.minimum(free, ty)
+    growing = np.zeros(x.n, dtype=bool)
+    if x.mu.shape[1]:
+        growing |= np.any(x.mu > 0, axis=1)
+    if x.beta.shape[1]:
+        growing |= np.any(x._rates()[0] < 0, axis=1)
+    return np.where(np.isfinite(t1) & (t1 > t0) & ~growing, t1, t0)
 
 
 def _fdf(f, df, rows):
