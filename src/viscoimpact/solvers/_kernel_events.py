@@ -248,6 +248,34 @@ def _tbound(h, t, H, X, L, K, xl, xk):
 
 
 @njit(error_model="numpy", inline="always", _nrt=False)
+def _tbound0(h, H, X, L, K):
+    """:func:`_tbound` at ``t = 0`` (every term out), without the exponentials
+    of zero: the same value."""
+    out = 0.0
+    if L:
+        s = 0.0
+        for j in range(L):
+            s += abs(H[h, 2 + j])
+        out = out + s
+    if K:
+        s = 0.0
+        for k in range(K):
+            g = X[L + 2 * K + k]
+            Pk = H[h, 2 + L + k]
+            Qk = H[h, 2 + L + K + k]
+            te = 1.0 / (math.e * g) if g > 0.0 else _INF
+            sm = X[L + 3 * K + k]
+            sb = _fmin(sm, te) if math.isfinite(sm) else te
+            each = abs(Pk) + abs(Qk) * sb
+            w = X[L + K + k]
+            if w > 0.0:
+                each = _fmin(each, math.sqrt(Pk ** 2 + Qk ** 2 / w))
+            s += each
+        out = out + s
+    return out
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
 def _tol(h, t, H, X, L, K):
     """Round-off level of history ``h`` at ``t`` (as in find_events)."""
     return _EPS64 * (abs(H[h, 0]) + _tbound(h, t, H, X, L, K, -1, -1))
@@ -441,7 +469,7 @@ _X, _V, _AX, _F, _DF, _DDF = 0, 1, 2, 3, 4, 5
 @njit(error_model="numpy", inline="always", _nrt=False)
 def _sup0(h, H, X, L, K):
     """:func:`events._sup0` of history ``h`` (a derivative row)."""
-    return abs(H[h, 0]) + _tbound(h, 0.0, H, X, L, K, -1, -1)
+    return abs(H[h, 0]) + _tbound0(h, H, X, L, K)
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -457,13 +485,13 @@ def _proven_start(t0, tg, H, X, B, L, K):
     free = _INF
     for g in (_V, _DF):
         g0 = _comb(g, 0.0, H, B, L, K)
-        if abs(g0) > _tol(g, 0.0, H, X, L, K):
+        if abs(g0) > _EPS64 * (abs(H[g, 0]) + _tbound0(g, H, X, L, K)):
             free = _fmin(free, abs(g0) / _sup0(g + 1, H, X, L, K))
         else:
             free = 0.0
     y0 = _comb(tg, 0.0, H, B, L, K)
     y1 = _comb(tg + 1, 0.0, H, B, L, K)
-    if not abs(y0) > _tol(tg, 0.0, H, X, L, K):
+    if not abs(y0) > _EPS64 * (abs(H[tg, 0]) + _tbound0(tg, H, X, L, K)):
         ty = 2.0 * y1 / _sup0(tg + 2, H, X, L, K) if y1 > 0.0 else 0.0
     else:
         ty = y0 / _sup0(tg + 1, H, X, L, K) if y0 > 0.0 else 0.0
@@ -477,7 +505,8 @@ def _proven_start(t0, tg, H, X, B, L, K):
 def events_one(sep_force, H, X, B, L, K, W, out):
     """Events of one case (packed arrays ``H``, ``X``, ``B``, see above).
     ``W`` (7, _CHUNK + 1) is scratch (row 6: the factors of :func:`_rot`).
-    Writes t_c, x_m, t_m, F_M, t_M into ``out`` and returns the status."""
+    Writes t_c, x_m, t_m, F_M, t_M into ``out`` (and, if it has room, v at
+    t_c where the search evaluated it, NaN elsewhere) and returns the status."""
     tg = _F if sep_force else _X
     T, Y, DY, V, DF, TOL, R = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
     # the rotation's factors fit in R (-1: never rotate)
@@ -522,6 +551,7 @@ def events_one(sep_force, H, X, B, L, K, W, out):
                 x_m = val
                 t_m = tt
     t_prev = t0
+    v_tc = _NAN
     pm = False
     npts = 0
     status = OK
@@ -685,6 +715,8 @@ def events_one(sep_force, H, X, B, L, K, W, out):
     out[2] = t_m
     out[3] = F_M
     out[4] = t_M
+    if out.shape[0] > 5:
+        out[5] = v_tc            # v at t_c where evaluated (for the restitution), else NaN
     return status
 
 

@@ -33,6 +33,8 @@ from ._kernel_events import _CHUNK, _F, _V, _X, _basis, _comb, _derivs, _rates, 
 _EPS = 2.220446049250313e-16
 _TWO_PI_3 = 2.0943951023931957
 _SPLIT_RATIO = 0.25
+#: linear._KEEP (not imported: linear imports this module; the tests hold them equal)
+_KEEP_LO, _KEEP_HI = 1e-100, 1e100
 #: status: a cubic that is not finite; Prony roots not found or not vetted,
 #: nearly repeated, too far apart (see :func:`prony_roots`)
 CUBIC, ROOTS, NEAR, SPAN = 11, 12, 13, 14
@@ -102,18 +104,25 @@ def _qmul(a1, a0, b1, b0, p, r):
 
 @njit(error_model="numpy", _nrt=False)
 def _qscale(a1, a0, L, sig):
+    # linear._qscale: kept as they are inside linear._KEEP (a1 / 1, L + log 1)
     m = max(abs(a1) * sig, abs(a0))
-    if not (m > 0.0 and math.isfinite(m)):
-        m = 1.0
+    if not (m > 0.0 and math.isfinite(m)) or (_KEEP_LO <= m <= _KEEP_HI):
+        return a1, a0, L
     return a1 / m, a0 / m, L + math.log(m)
 
 
 @njit(error_model="numpy", _nrt=False)
 def _lscale(v, L):
     m = abs(v)
-    if not (m > 0.0 and math.isfinite(m)):
-        m = 1.0
+    if not (m > 0.0 and math.isfinite(m)) or (_KEEP_LO <= m <= _KEEP_HI):
+        return v, L
     return v / m, L + math.log(m)
+
+
+@njit(error_model="numpy", inline="always", _nrt=False)
+def _unscale(Ln, Ld):
+    """``exp(Ln - Ld)``: 1 without a call where nothing was scaled."""
+    return 1.0 if Ln == Ld else math.exp(Ln - Ld)
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -197,6 +206,7 @@ def _interval_root(lo, hi, ilo, ihi, lam, kap, n, beta, kinf):
         if not (0.0 < u < U):
             u = 0.5 * U
         ok = False
+        prev = math.inf                  # the last Newton step (inf after a bisection)
         for _ in range(200):
             h, dh = _hval(u, sg, a, c, kc, lam, kap, n, beta, kinf)
             if h == 0.0:
@@ -207,12 +217,18 @@ def _interval_root(lo, hi, ilo, ihi, lam, kap, n, beta, kinf):
             else:
                 b0 = u
             un = u - h / dh if dh != 0.0 else math.nan
-            if not (a0 < un < b0):
+            newton = a0 < un < b0
+            if not newton:
                 un = 0.5 * (a0 + b0)
-            if abs(un - u) <= 2.0 * _EPS * u or b0 - a0 <= 2.0 * _EPS * b0:
+            step = abs(un - u)
+            # converged, or shown quadratic by two Newton steps with the next
+            # error (step^3 / prev^2) below a quarter of the tolerance
+            if (step <= 2.0 * _EPS * u or b0 - a0 <= 2.0 * _EPS * b0
+                    or (newton and prev < math.inf and step ** 3 <= 0.5 * _EPS * u * prev * prev)):
                 u = un
                 ok = True
                 break
+            prev = step if newton else math.inf
             u = un
         if not ok:
             return math.nan, math.nan, False
@@ -460,7 +476,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             d1, d0, Ld = _qmulscale(d1, d0, 1.0, 0.0, p, r, Ld, sig)
         norm = d0 * d0 - d0 * d1 * p + d1 * d1 * r
         A, B = _qmul(n1, n0, -d1 / norm, (d0 - d1 * p) / norm, p, r)
-        f = math.exp(Ln - Ld)
+        f = _unscale(Ln, Ld)
         A, B = A * f, B * f
         beta = 0.5 * p
         xo[4 + 2 * LMAX + gi] = beta
@@ -479,7 +495,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             den, Ld = _lscale(den * mu, Ld)
         nv, Ln = _num_at(mu, v0, g, lam, n)
         xo[4 + li] = mu
-        xo[4 + LMAX + li] = nv / den * math.exp(Ln - Ld)
+        xo[4 + LMAX + li] = nv / den * _unscale(Ln, Ld)
     if z == 1:
         den, Ld = 1.0, 0.0
         for hj in range(nq):
@@ -487,7 +503,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
         for j in range(nl):
             den, Ld = _lscale(den * (-lin[j]), Ld)
         nv, Ln = _num_at(0.0, v0, g, lam, n)
-        xo[0] = nv / den * math.exp(Ln - Ld)
+        xo[0] = nv / den * _unscale(Ln, Ld)
         xo[1] = 0.0
     else:
         n1, n0, Ln = _num_mod(0.0, 0.0, 1.0, v0, g, lam, n)
@@ -498,7 +514,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             d1, d0, Ld = _qmulscale(d1, d0, 1.0, -lin[j], 0.0, 0.0, Ld, 1.0)
         norm = d0 * d0 - d0 * d1 * 0.0 + d1 * d1 * 0.0
         c0, c1 = _qmul(n1, n0, -d1 / norm, (d0 - d1 * 0.0) / norm, 0.0, 0.0)
-        f = math.exp(Ln - Ld)
+        f = _unscale(Ln, Ld)
         xo[0] = c0 * f
         xo[1] = c1 * f
     return 0
@@ -572,7 +588,7 @@ def characteristics_kernel(sep_force, kinf, b, k, tau, m, v0, g, res, status):
     srt = np.empty((4, max(n, 1)))
     xo = np.empty(4 + 2 * LMAX + 4 * KMAX)
     W = np.empty((7, _CHUNK + 1))
-    out = np.empty(5)
+    out = np.empty(6)
     H = np.empty((6, 2 + LMAX + 2 * KMAX))
     X = np.empty(LMAX + 4 * KMAX)
     B = np.empty(LMAX + 2 * KMAX)
@@ -591,8 +607,11 @@ def characteristics_kernel(sep_force, kinf, b, k, tau, m, v0, g, res, status):
         tc = out[0]
         e = 0.0
         if math.isfinite(tc):
-            _basis(tc, X, B, L, K)
-            e = -_comb(_V, tc, H, B, L, K) / v0[i] + 0.0
+            v_tc = out[5]           # v(t_c) from the search where it has it: the same value
+            if v_tc != v_tc:
+                _basis(tc, X, B, L, K)
+                v_tc = _comb(_V, tc, H, B, L, K)
+            e = -v_tc / v0[i] + 0.0
         res[i, 0] = tc
         res[i, 1] = e
         res[i, 2] = out[1]
