@@ -26,6 +26,20 @@ def git_commit():
         return "?"
 
 
+def cpu_model():
+    """The processor's model name and clock (``/proc/cpuinfo``), or ``"?"``: a
+    ratio to a ``solve_ivp`` loop depends on the machine's Python speed as
+    well as on the kernel's, so runs on different machines are told apart."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            info = dict(line.split(":", 1) for line in f if ":" in line)
+    except OSError:  # pragma: no cover
+        return "?"
+    name = " ".join(info.get("model name\t", "?").split())
+    mhz = info.get("cpu MHz\t\t", "").strip()
+    return f"{name} ({mhz} MHz)" if mhz else name
+
+
 def impact_events(force, dforce):
     """The events of a by-hand ``solve_ivp`` impact: F = 0 (terminal, falling),
     v = 0 (falling) and F' = 0 (falling), from ``force(y)``, ``dforce(y)``."""

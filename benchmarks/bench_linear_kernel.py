@@ -44,7 +44,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from _bench_common import git_commit, impact_events
+from _bench_common import cpu_model, git_commit, impact_events
 
 import viscoimpact as vi
 from viscoimpact import _accel
@@ -192,7 +192,8 @@ def main(argv=None):
     import numba
     import scipy
     env = dict(python=sys.version.split()[0], numpy=np.__version__, scipy=scipy.__version__,
-               numba=numba.__version__, git=rev, ncpu=os.cpu_count(), loadavg=os.getloadavg())
+               numba=numba.__version__, git=rev, ncpu=os.cpu_count(), cpu=cpu_model(),
+               loadavg=os.getloadavg())
     print("viscoimpact general linear path: compiled kernel vs numpy vs solve_ivp")
     for key, v in env.items():
         print(f"  {key:8s} {v}")
