@@ -355,27 +355,9 @@ def test_the_kernel_walks_the_grid_of_the_numpy_path():
     assert (ke._CHUNK, ke._GROWTH, ke._MAX_POINTS) == (ev._CHUNK, ev._GROWTH, ev._MAX_POINTS)
 
 
-def test_the_kernel_scales_products_as_the_numpy_path():
-    """The partial fractions' constants, defined in both modules: the range of
-    magnitudes kept without a log-scale, and the ratio that splits real pairs."""
+def test_the_kernel_splits_real_pairs_as_the_numpy_path():
+    """The ratio beyond which a real pair becomes two linear factors is defined
+    in both modules (linear imports the kernel module): it must be the same."""
     from viscoimpact.solvers import _kernel_linear as kl
     from viscoimpact.solvers import linear as li
-    assert (kl._KEEP_LO, kl._KEEP_HI) == li._KEEP
     assert kl._SPLIT_RATIO == li._SPLIT_RATIO
-
-
-@pytest.mark.parametrize("scale", [1.0, 1e60, 1e-60])
-def test_products_out_of_the_kept_range_are_scaled(scale):
-    """A value beyond ``_KEEP`` is normalised (log-scale), one inside is kept
-    exactly; both routes give the same number (the compiled helpers alike)."""
-    from viscoimpact.solvers import linear as li
-    v = np.array([3.0, -7.5e99, 2.5e-101, 4e120]) * scale
-    w, L = li._lscale(v, np.zeros(v.size))
-    kept = (np.abs(v) >= 1e-100) & (np.abs(v) <= 1e100)
-    assert np.array_equal(w[kept], v[kept]) and np.all(L[kept] == 0)
-    assert np.all(np.abs(w[~kept]) == 1.0)
-    np.testing.assert_allclose(w * np.exp(L), v, rtol=1e-13)
-    if _accel.enabled():
-        from viscoimpact.solvers import _kernel_linear as kl
-        for vi_, wi, Li in zip(v, w, L):
-            assert kl._lscale(vi_, 0.0) == (wi, Li)

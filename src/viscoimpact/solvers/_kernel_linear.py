@@ -33,8 +33,6 @@ from ._kernel_events import _CHUNK, _F, _V, _X, _basis, _comb, _derivs, _rates, 
 _EPS = 2.220446049250313e-16
 _TWO_PI_3 = 2.0943951023931957
 _SPLIT_RATIO = 0.25
-#: linear._KEEP (not imported: linear imports this module; the tests hold them equal)
-_KEEP_LO, _KEEP_HI = 1e-100, 1e100
 #: status: a cubic that is not finite; Prony roots not found or not vetted,
 #: nearly repeated, too far apart (see :func:`prony_roots`)
 CUBIC, ROOTS, NEAR, SPAN = 11, 12, 13, 14
@@ -104,25 +102,18 @@ def _qmul(a1, a0, b1, b0, p, r):
 
 @njit(error_model="numpy", _nrt=False)
 def _qscale(a1, a0, L, sig):
-    # linear._qscale: kept as they are inside linear._KEEP (a1 / 1, L + log 1)
     m = max(abs(a1) * sig, abs(a0))
-    if not (m > 0.0 and math.isfinite(m)) or (_KEEP_LO <= m <= _KEEP_HI):
-        return a1, a0, L
+    if not (m > 0.0 and math.isfinite(m)):
+        m = 1.0
     return a1 / m, a0 / m, L + math.log(m)
 
 
 @njit(error_model="numpy", _nrt=False)
 def _lscale(v, L):
     m = abs(v)
-    if not (m > 0.0 and math.isfinite(m)) or (_KEEP_LO <= m <= _KEEP_HI):
-        return v, L
+    if not (m > 0.0 and math.isfinite(m)):
+        m = 1.0
     return v / m, L + math.log(m)
-
-
-@njit(error_model="numpy", inline="always", _nrt=False)
-def _unscale(Ln, Ld):
-    """``exp(Ln - Ld)``: 1 without a call where nothing was scaled."""
-    return 1.0 if Ln == Ld else math.exp(Ln - Ld)
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -476,7 +467,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             d1, d0, Ld = _qmulscale(d1, d0, 1.0, 0.0, p, r, Ld, sig)
         norm = d0 * d0 - d0 * d1 * p + d1 * d1 * r
         A, B = _qmul(n1, n0, -d1 / norm, (d0 - d1 * p) / norm, p, r)
-        f = _unscale(Ln, Ld)
+        f = math.exp(Ln - Ld)
         A, B = A * f, B * f
         beta = 0.5 * p
         xo[4 + 2 * LMAX + gi] = beta
@@ -495,7 +486,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             den, Ld = _lscale(den * mu, Ld)
         nv, Ln = _num_at(mu, v0, g, lam, n)
         xo[4 + li] = mu
-        xo[4 + LMAX + li] = nv / den * _unscale(Ln, Ld)
+        xo[4 + LMAX + li] = nv / den * math.exp(Ln - Ld)
     if z == 1:
         den, Ld = 1.0, 0.0
         for hj in range(nq):
@@ -503,7 +494,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
         for j in range(nl):
             den, Ld = _lscale(den * (-lin[j]), Ld)
         nv, Ln = _num_at(0.0, v0, g, lam, n)
-        xo[0] = nv / den * _unscale(Ln, Ld)
+        xo[0] = nv / den * math.exp(Ln - Ld)
         xo[1] = 0.0
     else:
         n1, n0, Ln = _num_mod(0.0, 0.0, 1.0, v0, g, lam, n)
@@ -514,7 +505,7 @@ def expsum_one(kinf, b, k, tau, m, v0, g, lam, quad, lin, srt, xo):
             d1, d0, Ld = _qmulscale(d1, d0, 1.0, -lin[j], 0.0, 0.0, Ld, 1.0)
         norm = d0 * d0 - d0 * d1 * 0.0 + d1 * d1 * 0.0
         c0, c1 = _qmul(n1, n0, -d1 / norm, (d0 - d1 * 0.0) / norm, 0.0, 0.0)
-        f = _unscale(Ln, Ld)
+        f = math.exp(Ln - Ld)
         xo[0] = c0 * f
         xo[1] = c1 * f
     return 0

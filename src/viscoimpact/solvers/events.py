@@ -10,7 +10,9 @@ Given exact histories (:class:`~viscoimpact.solvers.expsum.ExpSum`) of ``N`` imp
 
 The search walks a per-case grid that is geometric near ``t = 0`` (it resolves
 every exponential time scale) and whose step never exceeds a tenth of the
-half-period of any oscillatory term that is still alive.  Sign changes of the
+half-period of any oscillatory term that is still alive.  It starts where
+bounds of the derivatives prove that no event can come before
+(:func:`_proven_start`), or at ``1e-2`` of the fastest time scale.  Sign changes of the
 target and of the derivatives are bracketed on that grid, local minima of the
 target are examined so that near-tangent crossings (the onset of plastic
 impact) are not missed, and every bracket is polished by a safeguarded Newton

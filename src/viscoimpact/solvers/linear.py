@@ -210,30 +210,17 @@ def _pdeflate(a, root):
     return q
 
 
-#: magnitudes that products of factors keep as they are (no log-scale): a
-#: step multiplies by at most ~1e32 and the norm of a ring element squares it,
-#: so neither over- nor underflows from inside this range
-_KEEP = (1e-100, 1e100)
-
-
-def _scale_of(m):
-    """The normalising magnitude of :func:`_qscale` and :func:`_lscale`: 1
-    inside ``_KEEP`` (the value is kept exactly, no log is taken) or where it
-    is zero or not finite."""
-    keep = (m >= _KEEP[0]) & (m <= _KEEP[1])
-    return np.where((m > 0) & np.isfinite(m) & ~keep, m, 1.0)
-
-
 def _qscale(a, L, sig):
-    """Normalise the ring element ``exp(L) (a1 s + a0)`` where it leaves
-    ``_KEEP``: the products of many factors of a stiff series (r ~ 1e16 each)
-    would overflow otherwise."""
-    m = _scale_of(np.maximum(np.abs(a[0]) * sig, np.abs(a[1])))
+    """Normalise the ring element ``exp(L) (a1 s + a0)``: the products of many
+    factors of a stiff series (r ~ 1e16 each) would overflow otherwise."""
+    m = np.maximum(np.abs(a[0]) * sig, np.abs(a[1]))
+    m = np.where((m > 0) & np.isfinite(m), m, 1.0)
     return (a[0] / m, a[1] / m), L + np.log(m)
 
 
 def _lscale(v, L):
-    m = _scale_of(np.abs(v))
+    m = np.abs(v)
+    m = np.where((m > 0) & np.isfinite(m), m, 1.0)
     return v / m, L + np.log(m)
 
 
