@@ -1,8 +1,9 @@
 """Compiled per-case event search over exponential sums (issue 17).
 
 A case-by-case port of :func:`viscoimpact.solvers.events.find_events` (the
-numpy path, which stays the reference): the same grid (geometric near 0,
-chunks of ``events._CHUNK`` points whose step is capped by the oscillation
+numpy path, which stays the reference): the same grid (from the same proven
+start, :func:`events._proven_start`, geometric near 0, chunks of
+``events._CHUNK`` points whose step is capped by the oscillation
 step at the start of the chunk), the same bracketing of sign changes, local
 minima and maxima, the same safeguarded Newton polish (started at the secant,
 stopped one step early where the convergence is shown quadratic: the roots
