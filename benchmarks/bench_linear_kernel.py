@@ -6,6 +6,7 @@ Run from the repository root (numba installed: ``pip install -e .[fast]``)::
     python3 benchmarks/bench_linear_kernel.py                 # N = 10**5, 3 rounds
     python3 benchmarks/bench_linear_kernel.py --quick         # smoke run
     python3 benchmarks/bench_linear_kernel.py --json benchmarks/results/linear_kernel.json
+    python3 benchmarks/bench_linear_kernel.py --works extra   # Prony-3 and Maxwell, gravity
 
 A script, not a test.  In ONE run, for each workload -- standard solid,
 Prony series of 3 branches, Kelvin--Voigt with gravity, standard solid with
@@ -67,6 +68,12 @@ def draw(work, n, seed):
     if work.startswith("kv"):
         eta = _logu(rng, 0.02, 5.0, n)
         return dict(kinf=k0, b=2 * eta * np.sqrt(k0 * m), k=np.zeros((n, 0)), tau=np.zeros((n, 0)),
+                    m=m, v0=v0, g=g)
+    if work.startswith("mx"):
+        # Maxwell (kinf = 0, one branch): zeta = 1/(2 w0 tau) over 0.05..5
+        zeta = _logu(rng, 0.05, 5.0, n)
+        tau = 1.0 / (2.0 * zeta * np.sqrt(k0 / m))
+        return dict(kinf=np.zeros(n), b=np.zeros(n), k=k0[:, None], tau=tau[:, None],
                     m=m, v0=v0, g=g)
     if work.startswith("sls"):
         rho = rng.uniform(0.05, 0.95, n)
@@ -166,6 +173,9 @@ def timed(fn, *a):
 
 WORKS = (("sls", "standard solid"), ("prony3", "Prony, 3 branches"),
          ("kv+g", "Kelvin-Voigt, gravity"), ("sls+g", "standard solid, gravity"))
+#: more models with gravity (``--works all``); drawn with the seeds that follow
+#: the four above, so that those four draws stay the same
+EXTRA = (("prony3+g", "Prony, 3 branches, gravity"), ("mx+g", "Maxwell, gravity"))
 
 
 def main(argv=None):
@@ -179,6 +189,9 @@ def main(argv=None):
     ap.add_argument("--rtol", type=float, default=1e-6)
     ap.add_argument("--seed", type=int, default=17)
     ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--works", choices=("record", "all", "extra"), default="record",
+                    help="record: the four workloads of record (default); extra: Prony-3 and "
+                         "Maxwell with gravity; all: the six")
     args = ap.parse_args(argv)
     q = args.quick
     N = args.n or (10**4 if q else 10**5)
@@ -198,16 +211,19 @@ def main(argv=None):
     for key, v in env.items():
         print(f"  {key:8s} {v}")
     print(f"  N={N} (numpy path timed on {Nn}), rounds={rounds}, ivp sample={S}, rtol={args.rtol}")
-    data = {w: draw(w, N, args.seed + j) for j, (w, _) in enumerate(WORKS)}
+    seeds = {w: args.seed + j for j, (w, _) in enumerate(WORKS + EXTRA)}
+    works = {"record": WORKS, "extra": EXTRA, "all": WORKS + EXTRA}[args.works]
+    data = {w: draw(w, N, seeds[w]) for w, _ in works}
     out = dict(env=env, N=N, N_numpy=Nn, rounds=rounds, ivp_sample=S, rtol=args.rtol, works={})
     # first calls: compile or load the cache; agreement kernel vs numpy
-    t_first, _ = timed(library, take(data["sls"], np.arange(10)), False)
-    t_first_d, _ = timed(direct, take(data["sls"], np.arange(10)))
+    w0 = works[0][0]
+    t_first, _ = timed(library, take(data[w0], np.arange(10)), False)
+    t_first_d, _ = timed(direct, take(data[w0], np.arange(10)))
     print(f"  first call (compile or cache load): impact {t_first:.2f} s, direct kernel "
           f"{t_first_d:.2f} s")
     out["first_call_s"] = dict(impact=t_first, direct=t_first_d)
     rng = np.random.default_rng(args.seed)
-    for w, label in WORKS:
+    for w, label in works:
         p = take(data[w], np.arange(Nn))
         a, b = library(p, True), library(p, False)
         dev = {}
@@ -233,9 +249,9 @@ def main(argv=None):
         out["works"][w] = dict(label=label, kernel_vs_numpy=dev, ivp_vs_library=ivp_dev.tolist(),
                                rounds=[])
     sys.stdout.flush()
-    covered = {"sls", "prony3", "kv+g", "sls+g"}      # the fused kernel: any Prony series
+    covered = {w for w, _ in WORKS + EXTRA}      # the fused kernel: any Prony series
     for r in range(rounds):
-        for w, label in WORKS:
+        for w, label in works:
             p = data[w]
             rec = {}
             t, _ = timed(library, p, False)
@@ -258,7 +274,7 @@ def main(argv=None):
     print()
     print(f"{'workload':26s} {'kernel/s':>10s} {'numpy/s':>10s} {'direct/s':>10s} {'ivp/s':>8s}"
           f" {'kernel/numpy':>12s} {'kernel/ivp':>10s} {'direct/ivp':>10s}")
-    for w, label in WORKS:
+    for w, label in works:
         R = out["works"][w]["rounds"]
 
         def med(f):
