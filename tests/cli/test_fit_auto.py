@@ -192,6 +192,20 @@ def test_bootstrap_intervals_with_a_seed_are_reproducible(traces, capsys):
     assert set(a["intervals"]) == {"k", "b", "shift[0]"}
 
 
+def test_bootstrap_with_full_refits(traces, capsys):
+    """--refit full: every sample refitted by the whole fit; the intervals are
+    never narrower than the covariance's."""
+    path, _ = traces["standard-solid"]
+    base = ["fit", path, "--m", M, "--h0", H0, "--model", "maxwell"]
+    cov = run_json(capsys, base)
+    a = run_json(capsys, base + ["--interval", "bootstrap", "--n-boot", "10", "--seed", "3",
+                                 "--refit", "full"])
+    assert a["interval_method"].startswith("sieve bootstrap (10 refits, each by the whole fit")
+    for k, (lo, hi) in cov["intervals"].items():
+        tol = 1e-9 * (hi - lo)
+        assert a["intervals"][k][0] <= lo + tol and a["intervals"][k][1] >= hi - tol, k
+
+
 # ---------------------------------------------------------------------------
 # raw recordings with --rig
 # ---------------------------------------------------------------------------
@@ -257,6 +271,8 @@ def test_rig_fits_an_lvm_recording_with_v0_from_the_record(tmp_path, capsys):
     (["--interval", "jackknife"], "invalid choice: 'jackknife'"),
     (["--model", "hertz", "--g0-candidates"], "--g0-candidates applies to several models"),
     (["--seed", "1"], "--seed applies to --interval bootstrap or mcmc only"),
+    (["--refit", "full"], "--refit applies to --interval bootstrap only"),
+    (["--interval", "bootstrap", "--refit", "all"], "invalid choice: 'all'"),
     (["--filter", "CFC1000"], "--filter needs --rig RIG.toml"),
     (["--bounce", "1"], "--bounce needs --rig RIG.toml"),
 ])

@@ -59,7 +59,7 @@ parameters (repeatable; values in SI units, or with a unit: "3e6 N/m"):
 intervals (--interval, --level, default covariance at 0.95): covariance
   (sandwich under an AR model of the residuals), profile (profile
   likelihood), bootstrap (sieve bootstrap of the AR residuals, --n-boot
-  refits), mcmc (emcee, --steps).  Parameters at a bound or not identifiable
+  refits; --refit full reruns the whole fit on each), mcmc (emcee, --steps).  Parameters at a bound or not identifiable
   are flagged, with the combination the data do fix where there is one.
 
 raw recordings (--rig RIG.toml): FILE... are LVM, TDMS or CSV files in volts,
@@ -154,6 +154,11 @@ def add_parser(subparsers):
                    help="confidence level, 0 < L < 1 (default 0.95)")
     i.add_argument("--n-boot", type=count("n-boot", 10), default=None, metavar="N",
                    help="bootstrap refits (--interval bootstrap; default 200)")
+    i.add_argument("--refit", choices=("local", "full"), default=None,
+                   help="what refits each bootstrap sample (--interval bootstrap): local "
+                        "(from the best fit; default) or full (the whole fit, its starts "
+                        "and restarts: it sees the fit's jumps between minima with a "
+                        "ringing; n-boot times the fit's time)")
     i.add_argument("--steps", type=count("steps", 20), default=None, metavar="N",
                    help="MCMC steps (--interval mcmc; default 600)")
     i.add_argument("--seed", type=count("seed", 0), default=None, metavar="N",
@@ -201,7 +206,7 @@ def _checks(args):
     if not 0.0 < args.level < 1.0:
         raise ValueError(f"--level must be a confidence level between 0 and 1 (exclusive), "
                          f"e.g. 0.95, got {args.level:g}")
-    for opt, meth in (("n_boot", "bootstrap"), ("steps", "mcmc")):
+    for opt, meth in (("n_boot", "bootstrap"), ("refit", "bootstrap"), ("steps", "mcmc")):
         if getattr(args, opt) is not None and args.interval != meth:
             raise ValueError(f"--{opt.replace('_', '-')} applies to --interval {meth} only")
     if args.seed is not None and args.interval not in ("bootstrap", "mcmc"):
@@ -214,6 +219,8 @@ def _interval_options(args):
         opts["estimator"] = args.covariance
     if args.n_boot is not None:
         opts["n_boot"] = args.n_boot
+    if args.refit is not None:
+        opts["refit"] = args.refit
     if args.steps is not None:
         opts["steps"] = args.steps
     if args.seed is not None:

@@ -30,7 +30,12 @@ engine, so that intervals of positive parameters stay positive):
     AR model with resampled (centred, variance-corrected) innovations, refitted
     ``n_boot`` times from the best fit; the intervals are the best fit plus or
     minus t times the bootstrap standard deviation on the internal scale (tail
-    percentiles of a few dozen refits under-cover).
+    percentiles of a few dozen refits under-cover).  ``refit="full"``: each
+    sample is fitted by the whole :func:`~viscoimpact.identify.fit` that made
+    the result (its starts, the ringing's grid and restarts) instead of from the
+    best fit, so that the spread includes the fit's jumps between the several
+    minima of the least squares with a fitted ringing; its standard deviation is
+    never taken below the covariance's.
 ``"mcmc"``
     ``emcee`` on the Gaussian likelihood whitened by the AR model, flat priors
     on the internal scales within the bounds; equal-tailed credible intervals.
@@ -475,11 +480,20 @@ def _profile(res, level, deadline, max_points=12):
     return out, flags
 
 
-def _bootstrap(res, level, deadline, n_boot=200, seed=None):
+#: What a bootstrap sample is refitted by (``refit=``).
+REFITS = ("local", "full")
+
+
+def _bootstrap(res, level, deadline, n_boot=200, seed=None, refit="local"):
     _needs_problem(res, "bootstrap")
     n_boot = int(n_boot)
     if n_boot < 10:
         raise ValueError(f"n_boot must be >= 10, got {n_boot!r}")
+    if refit not in REFITS:
+        raise ValueError(f"refit must be one of {', '.join(map(repr, REFITS))}, got {refit!r}")
+    if refit == "full" and getattr(res, "_refit", None) is None:
+        raise ValueError("refit='full' needs a result of identify.fit() fitted to the force "
+                         "(it reruns that fit on each bootstrap sample)")
     prob = res._problem
     segs = res._segments
     r = res.residual
@@ -494,6 +508,16 @@ def _bootstrap(res, level, deadline, n_boot=200, seed=None):
     innov = innov - innov.mean()
     nfree = max(res.nfree, 1)
     innov = innov * math.sqrt(r.size / nfree)
+    noise = "the residuals' AR model"
+    if refit == "full":
+        # the noise before the impact where its long-run variance is the larger (as the
+        # covariance, _with_baseline): a fit with a ringing absorbs the slow part of the
+        # noise, and its residuals' AR model is near white
+        base = _baseline_innovations(res)
+        if base is not None and _long_run(*base) > _long_run(phi, innov):
+            phi, innov = base
+            a = np.r_[1.0, -phi]
+            noise = "the AR model of the noise before the impact"
     pred = prob.obs + r / prob.wts
     rng = np.random.default_rng(seed)
     burn = 50 + 10 * phi.size
@@ -504,8 +528,16 @@ def _bootstrap(res, level, deadline, n_boot=200, seed=None):
             n = sg.stop - sg.start
             e = rng.choice(innov, n + burn)
             rs[sg] = signal.lfilter([1.0], a, e)[burn:]
+        obs = pred - rs / prob.wts
+        if refit == "full":
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            u = _refit_full(res, prob, obs, deadline)
+            if u is not None:
+                samples.append(u)
+            continue
         try:
-            u, _ = _refit(res, prob.with_obs(pred - rs / prob.wts), res._u, deadline=deadline)
+            u, _ = _refit(res, prob.with_obs(obs), res._u, deadline=deadline)
         except _FitStopped:
             break
         except ValueError:
@@ -515,7 +547,7 @@ def _bootstrap(res, level, deadline, n_boot=200, seed=None):
         raise ValueError(f"the bootstrap made only {len(samples)} refits (timeout?): too few "
                          f"for {level:g} intervals")
     U = np.array(samples)
-    out = {}
+    out, flags = {}, {}
     # the bootstrap spread on the internal scale, with the t quantile and the
     # variance correction of the covariance: percentiles of a few dozen refits
     # under-cover (measured: 86 % at 95 % with white noise and 50 refits)
@@ -525,14 +557,69 @@ def _bootstrap(res, level, deadline, n_boot=200, seed=None):
         c = 1.0
     v0 = res.diagnostics.get("v0_propagated", {}).get("variance", {})
     for k, s in enumerate(res._eng.var):
-        sd = float(np.std(U[:, k], ddof=1)) * c
+        col = U[:, k][np.isfinite(U[:, k])]
+        sd = float(np.std(col, ddof=1)) * c if col.size >= 2 else math.nan
         # the v0 term is not in the refits: added in quadrature
         sd = math.sqrt(sd * sd + v0.get(s.name, 0.0))
+        if refit == "full":
+            # never narrower than the covariance interval: a few dozen refits of a
+            # noise model estimated from the residuals can come out narrower than the
+            # curvature says (the covariance also has the noise before the impact, §6)
+            cov_sd = math.sqrt(res._cov_eff[k, k]) if res._cov_eff[k, k] > 0 else 0.0
+            if cov_sd > sd:
+                sd = cov_sd
+            elif cov_sd > 0 and sd > 1.5 * cov_sd:
+                flags.setdefault(s.name, []).append(
+                    f"the refitted fits spread {sd / cov_sd:.3g} times the covariance's "
+                    f"standard error: the least squares have several minima")
         lo = max(res._u[k] - q * sd, res._eng.lb[k])
         hi = min(res._u[k] + q * sd, res._eng.ub[k])
         out[s.name] = (_nat(res, k, lo), _nat(res, k, hi))
     res._samples = U
-    return out, {}, len(samples)
+    res.diagnostics["bootstrap"] = {"refit": refit, "noise": noise, "refits": len(samples)}
+    return out, flags, len(samples)
+
+
+def _long_run(phi, innov):
+    """Long-run variance (spectral density at zero) of the AR process with
+    coefficients ``phi`` driven by ``innov``."""
+    den = 1.0 - float(np.sum(phi))
+    return float(np.var(innov)) / (den * den) if abs(den) > 1e-12 else math.inf
+
+
+def _baseline_innovations(res):
+    """(phi, centred innovations) of the AR model of the noise before the impact
+    of every trace (weighted like the residuals), or None."""
+    ar = _baseline_model(res)
+    if ar is None or not ar["gamma0"] > 0:
+        return None
+    phi = np.asarray(ar["phi"], float)
+    a = np.r_[1.0, -phi]
+    parts = []
+    for d in res._data:
+        b = np.asarray(d.baseline_noise, float) / d.sigma
+        parts.append(signal.lfilter(a, [1.0], b - b.mean())[phi.size:])
+    e = np.concatenate(parts)
+    return (phi, e - e.mean()) if e.size >= 8 else None
+
+
+def _refit_full(res, prob, obs, deadline):
+    """One bootstrap sample ``obs`` fitted by the whole :func:`fit` that made
+    ``res`` (its starts, the ringing's grid and restarts: ``res._refit``), as
+    internal coordinates of ``res``'s varied parameters (NaN where the refit
+    has no such parameter), or None where the refit fails."""
+    ds = [dataclasses.replace(d, force=np.array(obs[prob.force_segments[j]], float),
+                              summary={}) for j, d in enumerate(res._data)]
+    timeout = None if deadline is None else max(deadline - time.monotonic(), 1e-3)
+    try:
+        rb = res._refit(ds, timeout)
+    except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    if not rb.success:
+        return None
+    pos = {s.name: i for i, s in enumerate(rb._eng.var)}
+    return np.array([rb._u[pos[s.name]] if s.name in pos else math.nan
+                     for s in res._eng.var])
 
 
 def _mcmc(res, level, deadline, walkers=None, steps=600, burn=None, seed=None):
@@ -768,7 +855,12 @@ def compute_intervals(res, method="covariance", level=0.95, *, timeout=None, est
         desc = f"profile likelihood (threshold scaled for the {corr})"
     elif method == "bootstrap":
         iv, extra, n = _bootstrap(res, level, deadline, **options)
-        desc = f"sieve bootstrap ({n} refits; {corr})"
+        if options.get("refit", "local") == "full":
+            desc = (f"sieve bootstrap ({n} refits, each by the whole fit; noise from "
+                    f"{dg['bootstrap']['noise']}; never narrower than the covariance, "
+                    f"{corr})")
+        else:
+            desc = f"sieve bootstrap ({n} refits; {corr})"
     elif method == "mcmc":
         iv, extra, n = _mcmc(res, level, deadline, **options)
         desc = f"mcmc (emcee, {n} steps; likelihood whitened by the {corr})"
