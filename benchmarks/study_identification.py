@@ -89,7 +89,7 @@ def _done(path):
                 o = json.loads(line)
             except json.JSONDecodeError:
                 continue
-            seen.add((o["family"], o["noise"], o["seed"]))
+            seen.add((o["family"], o["noise"], o["seed"], o.get("repeats", 1)))
     return seen
 
 
@@ -117,26 +117,29 @@ def run(args):
           file=sys.stderr, flush=True)
     for i, (fam, noise) in itertools.product(range(args.replicates), cells):
         seed = args.seed0 + i
-        if (fam, noise, seed) in seen:
+        if (fam, noise, seed, args.repeats) in seen:
             continue
         if args.budget and time.monotonic() - t_start > args.budget:
             print(f"budget of {args.budget:g} s used up", file=sys.stderr)
             break
-        methods = [m for m in args.methods if m != "bootstrap"
+        methods = [m for m in args.methods if not m.startswith("bootstrap")
                    or (args.boot_every and i % args.boot_every == args.boot_every - 1)]
         t_rep = time.monotonic()
         try:
             rec = recovery.replicate(fam, noise, seed, models=models, methods=methods,
                                      n_boot=args.n_boot, fit_timeout=args.fit_timeout,
                                      interval_timeout=args.interval_timeout,
-                                     estimators=args.estimators, ringing=args.ringing)
+                                     estimators=args.estimators, ringing=args.ringing,
+                                     repeats=args.repeats)
         except (ValueError, RuntimeError) as exc:
             rec = {"family": fam, "noise": noise, "seed": seed, "error": str(exc)}
-        rec.update(env, wall=time.monotonic() - t_rep, bootstrap="bootstrap" in methods)
+        rec.update(env, wall=time.monotonic() - t_rep,
+                   bootstrap=any(m.startswith("bootstrap") for m in methods))
         with out.open("a") as fh:
             fh.write(json.dumps(rec, default=float) + "\n")
         sel = rec.get("selection", {})
-        print(f"{fam:18s} {noise:8s} seed {seed:4d}: best {sel.get('best')!s:24s} "
+        label = _noise_label(noise, args.repeats)
+        print(f"{fam:18s} {label:8s} seed {seed:4d}: best {sel.get('best')!s:24s} "
               f"raw {sel.get('best_raw')!s:24s} covered "
               f"{ {m: all(c.values()) for m, c in rec.get('covered', {}).items()} } "
               f"{rec['wall']:.1f} s", flush=True)
@@ -168,6 +171,12 @@ def _union(iv, keys):
             for p in iv[keys[0]]}
 
 
+def _noise_label(noise, repeats):
+    """The cell's noise column: ``"ringing"``, or ``"ringing x3"`` for a series of
+    three drops fitted jointly (``--repeats 3``)."""
+    return noise if int(repeats) == 1 else f"{noise} x{int(repeats)}"
+
+
 def summarize(args):
     recs = [json.loads(x) for x in Path(args.out).read_text().splitlines() if x.strip()]
     cov = defaultdict(lambda: [0, 0])
@@ -182,7 +191,7 @@ def summarize(args):
     redchi = defaultdict(list)
     methods, crits = [], []
     for r in recs:
-        cell = (r["family"], r["noise"])
+        cell = (r["family"], _noise_label(r["noise"], r.get("repeats", 1)))
         if "error" in r:
             errors[cell] += 1
             continue
@@ -267,10 +276,11 @@ def main(argv=None):
     ap.add_argument("--cells", nargs="+", default=None,
                     help="FAMILY:NOISE cells instead of --family x --noise")
     ap.add_argument("--methods", nargs="+", default=["covariance", "bootstrap"],
-                    choices=["covariance", "profile", "bootstrap", "mcmc"],
+                    choices=["covariance", "profile", "bootstrap", "bootstrap_full", "mcmc"],
                     help="interval methods (default covariance and bootstrap: the profile "
                          "made 83 %% of the time of the v2 run; add it when wanted)")
-    ap.add_argument("--estimators", nargs="+", default=["ar", "hac"], choices=["ar", "hac"],
+    ap.add_argument("--estimators", nargs="+", default=["ar", "hac"],
+                    choices=["ar", "hac", "max"],
                     help="covariance estimators each method is evaluated with, on the same "
                          "fit (keys 'method' and 'method_hac')")
     ap.add_argument("--interval-timeout", type=float, default=60.0,
@@ -285,10 +295,15 @@ def main(argv=None):
     ap.add_argument("--ringing", default="off", choices=["off", "on", "auto"],
                     help="the ringing option of every fit (identify.ringing; default off)")
     ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="drops per replicate, fitted jointly (recovery.replicate: a series of "
+                         "repeats at one height; default 1)")
     ap.add_argument("--budget", type=float, default=0.0, help="stop after this many seconds")
     ap.add_argument("--out", default="benchmarks/results/study_identification.jsonl")
     ap.add_argument("--summarize", action="store_true")
     args = ap.parse_args(argv)
+    if args.repeats < 1:
+        ap.error(f"--repeats must be >= 1, got {args.repeats}")
     if args.summarize:
         summarize(args)
     else:

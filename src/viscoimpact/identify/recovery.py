@@ -30,7 +30,7 @@ import numpy as np
 
 from ..constants import STANDARD_GRAVITY
 
-__all__ = ["TRUTHS", "NOISES", "truth_model", "synthetic_analysis", "replicate"]
+__all__ = ["TRUTHS", "NOISES", "truth_model", "ringing_signal", "synthetic_analysis", "replicate"]
 
 #: family -> true parameters (in the family's parameterisation).
 TRUTHS = {
@@ -69,19 +69,25 @@ def _noise(kind, t, t_impact, peak, rng):
     for i in range(1, e.size):
         x[i] = phi * x[i - 1] + e[i]
     ar = x[200:]
+    return ar + ringing_signal(t, t_impact, peak, rng)
+
+
+def ringing_signal(t, t_impact, peak, rng):
+    """The study's sensor ringing: a damped mode started at ``t_impact``,
+    amplitude uniform in 2--4 % of ``peak``, frequency uniform in 2.5--4 kHz,
+    damping ratio 0.05, phase uniform (drawn from ``rng`` in that order)."""
     amp = rng.uniform(0.02, 0.04) * peak
     f = rng.uniform(2.5e3, 4e3)
     zeta = 0.05
     w = 2 * math.pi * f
     tau = t - t_impact
-    ring = np.where(tau > 0, amp * np.exp(-zeta * w * np.clip(tau, 0, None))
+    return np.where(tau > 0, amp * np.exp(-zeta * w * np.clip(tau, 0, None))
                     * np.sin(w * np.sqrt(1 - zeta ** 2) * tau + rng.uniform(0, 2 * math.pi)),
                     0.0)
-    return ar + ring
 
 
 def synthetic_analysis(family: str, noise: Literal["white", "ringing"] = "white",
-                       seed: int | None = None, *, m: float = 0.1, h0: float = 0.05,
+                       seed: int | Sequence[int] | None = None, *, m: float = 0.1, h0: float = 0.05,
                        g: float = STANDARD_GRAVITY, rate: float = 50e3,
                        params: Mapping[str, float] | None = None) -> tuple[Any, dict[str, float]]:
     """One analysed synthetic trace of a family's true model.
@@ -91,7 +97,9 @@ def synthetic_analysis(family: str, noise: Literal["white", "ringing"] = "white"
     family : str
         A key of :data:`TRUTHS` (or any family with ``params``).
     noise : {"white", "ringing"}
-    seed : int, optional
+    seed : int or sequence of int, optional
+        Seed of the noise (and the sub-sample impact time):
+        :func:`numpy.random.default_rng` takes either.
     m, h0, g, rate : float, optional
         Impactor mass [kg], drop height [m], gravity [m/s^2], sampling rate [Hz].
     params : dict, optional
@@ -122,7 +130,7 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
               select_options: Mapping[str, Any] | None = None,
               estimators: Sequence[str] = ("ar", "hac"),
               interval_timeout: float | None = None,
-              ringing: bool | str = False) -> dict[str, Any]:
+              ringing: bool | str = False, repeats: int = 1) -> dict[str, Any]:
     """One replicate of the recovery study.
 
     Parameters
@@ -135,7 +143,9 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         Candidates of the selection (``None``: no selection, only the true
         family is fitted).
     methods : sequence of str, optional
-        Interval methods evaluated on the true family's fit.
+        Interval methods evaluated on the true family's fit
+        (:meth:`FitResult.conf_interval`; ``"bootstrap_full"``: the bootstrap
+        with ``refit="full"``).
     level : float, optional
     n_boot : int, optional
         Bootstrap refits.
@@ -146,11 +156,18 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     select_options : dict, optional
         Passed to :func:`select`.
     estimators : sequence of str, optional
-        Covariance estimators (``"ar"``, ``"hac"``) each method is evaluated
-        with, on the same fit: keys ``method`` (``"ar"``) and ``method_hac``.
+        Covariance estimators (``"ar"``, ``"hac"``, ``"max"``) each method is
+        evaluated with, on the same fit: keys ``method`` (``"ar"``),
+        ``method_hac`` and ``method_max``.
     ringing : bool or "auto", optional
         The ``ringing`` option of every fit (:func:`fit`: the sensor ringing
         fitted as a nuisance term).
+    repeats : int, optional
+        Drops of the same impactor at the same height on the same material,
+        fitted jointly (the series a test standard asks for at each site:
+        three drops in ASTM F1292, five specimens in ISO 6603-2).  1 (default):
+        one trace, made with ``seed``; ``k > 1``: the traces of seeds
+        ``(seed, 0) ... (seed, k - 1)``, each with its own noise and ringing.
 
     Returns
     -------
@@ -166,9 +183,16 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     """
     from .fitting import fit
     from .selection import contains, select
-    an, truth = synthetic_analysis(family, noise, seed)
+    repeats = int(repeats)
+    if repeats < 1:
+        raise ValueError(f"repeats must be a whole number >= 1, got {repeats}")
+    if repeats == 1:
+        an, truth = synthetic_analysis(family, noise, seed)
+    else:
+        series = [synthetic_analysis(family, noise, [int(seed), k]) for k in range(repeats)]
+        an, truth = [a for a, _ in series], series[0][1]
     out: dict[str, Any] = {"family": family, "noise": noise, "seed": int(seed), "truth": truth,
-           "intervals": {}, "covered": {}, "seconds": {}, "flags": {}}
+           "repeats": repeats, "intervals": {}, "covered": {}, "seconds": {}, "flags": {}}
     t0 = time.monotonic()
     res = None
     if models is not None:
@@ -203,11 +227,13 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     for meth, est in [(m, e) for m in methods for e in estimators]:
         key = meth if est == "ar" else f"{meth}_{est}"
         t0 = time.monotonic()
-        opts = {"n_boot": n_boot, "seed": seed} if meth == "bootstrap" else {}
+        opts = {"n_boot": n_boot, "seed": seed} if meth.startswith("bootstrap") else {}
+        if meth == "bootstrap_full":        # the whole fit reruns on every sample
+            opts["refit"] = "full"
         if meth == "mcmc":
             opts = {"seed": seed}
         try:
-            iv = res.conf_interval(meth, level, estimator=est, **opts,
+            iv = res.conf_interval(meth.partition("_")[0], level, estimator=est, **opts,
                                    timeout=fit_timeout * 10 if interval_timeout is None
                                    else interval_timeout)
         except (ValueError, RuntimeError) as exc:
@@ -217,6 +243,8 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
         out["intervals"][key] = {k: list(iv[k]) for k in truth}
         out["covered"][key] = {k: bool(iv[k][0] <= v <= iv[k][1]) for k, v in truth.items()}
         out["flags"][key] = {k: v for k, v in res.flags.items() if k in truth}
+        if meth.startswith("bootstrap"):
+            out.setdefault("bootstrap", {})[key] = dict(res.diagnostics.get("bootstrap", {}))
     return out
 
 
