@@ -20,12 +20,16 @@ oracle that knows the noise exactly; ``select`` estimates the noise and the
 ringing's four parameters from the same 36 samples, and can only do worse.
 
 Sigma here is the study's noise: AR(1), lag-1 0.7, marginal sd 0.5 % of the peak
-force.  ``--ringing`` adds the study's nuisance term (a damped mode from the
-contact start, ``identify.ringing``) to the nested model, fitted as well, as the
-fits of the study do: the ringing can take up part of ``d``.  The minimum is found
-by the library's least squares on the AR(1)-whitened residuals, started from the
-ordinary fit.  ``--repeats k``: k drops fitted jointly have k times the lambda
-of one (the same noise-free trace, independent noise).
+force.  Three rows per rho: Maxwell alone; Maxwell with the study's nuisance term
+(a damped mode from the contact start, ``identify.ringing``), fitted as the study's
+fits do, which can take up part of ``d``; and (``--draws N``) the data with the
+study's ringing in them, N draws, each fitted by both families with the mode
+(lambda the difference of their whitened chi-squares: the fitted mode does not fit
+the data's ringing exactly).  The minima are found by the library's least squares
+on the AR(1)-whitened residuals, started from the ordinary fit (the standard solid
+also from the truth).  ``--repeats k``: k drops fitted jointly have k times the
+lambda of one (the same noise-free trace, independent noise); with the draws each
+drop has its own ringing, lambda the sum of k draws'.
 
     python benchmarks/study_selection_power.py --rho 0.05 0.1 0.2 0.3
 """
@@ -77,9 +81,10 @@ def whitened(r):
     return e
 
 
-def noncentrality(data, nested, ringing):
-    """min over the nested family (+ ringing) of d^T Sigma^-1 d."""
-    res = fit(nested, data, ringing=ringing)
+def noncentrality(data, nested, ringing, params=None):
+    """min over the family ``nested`` (+ ringing) of d^T Sigma^-1 d (its fit
+    from ``params``, default its guess)."""
+    res = fit(nested, data, ringing=ringing, params=params)
     prob = res._problem
     specs = [dataclasses.replace(s, start=res.params[s.name]) if s.vary else s
              for s in res._eng.specs]
@@ -139,21 +144,34 @@ def main(argv=None):
         if args.draws:
             # the data's own ringing: the nested fit's mode has to fit it as well, so it
             # absorbs less of d than on the ringing-free trace (a lambda per draw)
-            lams = []
+            lams, n_stuck = [], 0
             for k in range(args.draws):
                 # the fitted mode starts at the model's contact start, smoothly over two
                 # samples: it does not fit the data's ringing exactly, so lambda is the
                 # difference of the two fits' whitened chi-squares
+                # (the standard solid's fit also from the truth, which made these data:
+                # the lower of its two minima)
                 d_k, _ = noise_free_data(rho, ring_seed=k)
-                full = noncentrality(d_k, "standard-solid", True)[0]
-                lams.append(max(noncentrality(d_k, "maxwell", True)[0] - full, 0.0))
+                truth = {**TRUTHS["standard-solid"], "rho": rho}
+                full = min(noncentrality(d_k, "standard-solid", True)[0],
+                           noncentrality(d_k, "standard-solid", True, params=truth)[0])
+                nested = noncentrality(d_k, "maxwell", True)[0]
+                stuck = full > nested
+                lams.append(max(nested - full, 0.0))
+                n_stuck += stuck
             lams = np.array(lams)
-            pw = [float(np.mean([power(x, args.alpha, k) for x in lams])) for k in args.repeats]
+            # k drops: each with its own ringing, lambda the sum of k draws (2000 random
+            # k-tuples of the draws)
+            rng = np.random.default_rng(0)
+            pw = [float(np.mean([power(float(np.sum(rng.choice(lams, k))), args.alpha)
+                                 for _ in range(2000)])) for k in args.repeats]
             print(f"| {rho:g} | Maxwell + ringing, the data with the study's ringing "
                   f"({args.draws} draws; lambda median {np.median(lams):.2f}, range "
-                  f"{lams.min():.2f}-{lams.max():.2f}) | {np.mean(lams):.2f} (mean) | "
+                  f"{lams.min():.2f}-{lams.max():.2f}; {n_stuck} with the standard solid's "
+                  f"fit above Maxwell's, lambda 0 taken) | {np.mean(lams):.2f} (mean) | "
                   + " | ".join(f"{p:.1%}" for p in pw) + " |")
             out.append({"rho": rho, "ringing": "data", "lambda": lams.tolist(),
+                        "stuck": n_stuck,
                         "power": dict(zip(map(str, args.repeats), pw))})
     if args.json:
         with open(args.json, "w") as fh:

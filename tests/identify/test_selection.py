@@ -121,6 +121,27 @@ def test_seeded_slice_of_the_recovery_study_with_ringing():
         assert all(out["covered"]["covariance"].values()), out["intervals"]
 
 
+def test_a_replicate_of_a_series_of_drops_is_one_joint_fit():
+    """repeats=2: two traces of the same truth with their own noise (seeds (s, 0),
+    (s, 1)), fitted jointly: one shift per trace, twice the data, the intervals
+    cover; repeats below 1 is an error."""
+    out = recovery.replicate("standard-solid", "white", 21, models=["maxwell", "standard-solid"],
+                             methods=("covariance",), repeats=2)
+    one = recovery.replicate("standard-solid", "white", 21, models=None,
+                             methods=("covariance",))
+    assert out["repeats"] == 2 and one["repeats"] == 1
+    assert out["selection"]["best"] == "standard-solid"
+    names = out["linear"]["names"]
+    assert "shift[0]" in names and "shift[1]" in names and "shift[1]" not in one["linear"]["names"]
+    assert out["linear"]["ndata"] > 1.8 * one["linear"]["ndata"]
+    a, _ = recovery.synthetic_analysis("standard-solid", "white", [21, 0])
+    b, _ = recovery.synthetic_analysis("standard-solid", "white", [21, 1])
+    assert a.max_force != b.max_force
+    assert all(out["covered"]["covariance"].values()), out["intervals"]
+    with pytest.raises(ValueError, match="repeats must be a whole number >= 1, got 0"):
+        recovery.replicate("standard-solid", "white", 21, models=None, repeats=0)
+
+
 # ---------------------------------------------------------------------------
 # intervals and flags
 # ---------------------------------------------------------------------------

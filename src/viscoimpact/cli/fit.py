@@ -59,8 +59,9 @@ parameters (repeatable; values in SI units, or with a unit: "3e6 N/m"):
 intervals (--interval, --level, default covariance at 0.95): covariance
   (sandwich under an AR model of the residuals), profile (profile
   likelihood), bootstrap (sieve bootstrap of the AR residuals, --n-boot
-  refits; --refit full reruns the whole fit on each), mcmc (emcee, --steps).  Parameters at a bound or not identifiable
-  are flagged, with the combination the data do fix where there is one.
+  refits; --refit full reruns the whole fit on each), mcmc (emcee, --steps).
+  Parameters at a bound or not identifiable are flagged, with the combination
+  the data do fix where there is one.
 
 raw recordings (--rig RIG.toml): FILE... are LVM, TDMS or CSV files in volts,
   read, calibrated and analysed as by 'viscoimpact analyze --rig'; the impact

@@ -30,7 +30,8 @@ import numpy as np
 
 from ..constants import STANDARD_GRAVITY
 
-__all__ = ["TRUTHS", "NOISES", "truth_model", "ringing_signal", "synthetic_analysis", "replicate"]
+__all__ = ["TRUTHS", "NOISES", "truth_model", "ringing_signal", "synthetic_analysis",
+           "replicate"]
 
 #: family -> true parameters (in the family's parameterisation).
 TRUTHS = {
@@ -87,8 +88,8 @@ def ringing_signal(t, t_impact, peak, rng):
 
 
 def synthetic_analysis(family: str, noise: Literal["white", "ringing"] = "white",
-                       seed: int | Sequence[int] | None = None, *, m: float = 0.1, h0: float = 0.05,
-                       g: float = STANDARD_GRAVITY, rate: float = 50e3,
+                       seed: int | Sequence[int] | None = None, *, m: float = 0.1,
+                       h0: float = 0.05, g: float = STANDARD_GRAVITY, rate: float = 50e3,
                        params: Mapping[str, float] | None = None) -> tuple[Any, dict[str, float]]:
     """One analysed synthetic trace of a family's true model.
 
@@ -173,7 +174,7 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     -------
     dict
         ``family``, ``noise``, ``seed``, ``truth``, ``redchi``, ``rho1``,
-        ``n_eff``; ``selection`` (``best``, ``best_raw`` (independent-residual
+        ``n_eff``, ``repeats``; ``selection`` (``best``, ``best_raw`` (independent-residual
         AICc), ranking names, ``ok`` / ``ok_raw``: the true family or one that
         contains it; ``picks``: the model named by each criterion -- ``select``
         (:func:`select`'s default), ``aicc`` with N_eff, ``aicc_raw``,
@@ -227,7 +228,8 @@ def replicate(family: str, noise: Literal["white", "ringing"], seed: int, *,
     for meth, est in [(m, e) for m in methods for e in estimators]:
         key = meth if est == "ar" else f"{meth}_{est}"
         t0 = time.monotonic()
-        opts = {"n_boot": n_boot, "seed": seed} if meth.startswith("bootstrap") else {}
+        opts: dict[str, Any] = ({"n_boot": n_boot, "seed": seed}
+                                if meth.startswith("bootstrap") else {})
         if meth == "bootstrap_full":        # the whole fit reruns on every sample
             opts["refit"] = "full"
         if meth == "mcmc":
