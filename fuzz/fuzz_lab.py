@@ -337,6 +337,7 @@ FIT16_OPTIONS = {
     "--level": lambda r, o: _pick(r, ["0.95", "0.5", "0.9", "0.683"],
                                   ["0", "1", "1.5", "-0.1", "nan", "95", "0.95 s"]),
     "--n-boot": lambda r, o: _pick(r, ["10", "12"], ["9", "0", "-1", "x", "1e3"], 0.75),
+    "--refit": lambda r, o: _pick(r, ["local", "full"], ["x", "", "FULL"], 0.8),
     "--steps": lambda r, o: _pick(r, ["20", "24"], ["19", "0", "x", "1e3"], 0.75),
     "--seed": lambda r, o: _pick(r, ["1", "0", "12345"], ["-1", "x", "1.5"], 0.75),
     "--plot": lambda r, o: _pick(r, ["figs"], ["", "good.csv", "nofolder/figs",
@@ -390,7 +391,7 @@ def fit16_options(r, opts, rig):
                 v = r.choice(FIT_MODEL_LISTS[:3])    # auto: 8 fits; in 30 % of these
             opts[:] = [o for o in opts if o[0] != "--model"]
         opts.append([name, *(v if isinstance(v, list) else [v])])
-        method = {"--n-boot": "bootstrap", "--steps": "mcmc",
+        method = {"--n-boot": "bootstrap", "--refit": "bootstrap", "--steps": "mcmc",
                   "--seed": r.choice(["bootstrap", "mcmc"])}.get(name)
         if method and not any(o[0] == "--interval" for o in opts) and r.random() < 0.7:
             opts.append(["--interval", method])     # (they apply to that interval only)
@@ -398,6 +399,8 @@ def fit16_options(r, opts, rig):
             opts.append(["--n-boot", "10"] if v == "bootstrap" else ["--steps", "20"])
             if r.random() < 0.5:
                 opts.append(["--seed", "1"])
+    if ["--refit", "full"] in opts and not any(o[0] == "--n-boot" for o in opts):
+        opts.append(["--n-boot", "10"])     # never 200 whole fits (the default)
     if ["--interval", "mcmc"] in opts and not any(o[0] == "--steps" for o in opts):
         # never the default 600 steps, for the cost: such a fit runs into the
         # --timeout of 20 s.  (The stop by --timeout printed emcee's traceback,
