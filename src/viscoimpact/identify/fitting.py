@@ -659,26 +659,23 @@ def fit(model, data, *, params=None, fixed=None, bounds=None, fit_on="force",
         plain = None
     if plain is not None:
         res = ringing_choice(plain, res, ringing)
+    # what the bootstrap's refit="full" reruns: this fit, on the result's parameter space
     if fit_on == "force":
-        # what the whole-fit bootstrap reruns (intervals, refit="full"): this fit, on the
-        # result's parameter space (its bounds, fixed values and kept ringing)
-        kept = bool(res.diagnostics.get("ringing", {}).get("fitted", False))
         free = [n for n in fam.names if n not in (fixed or {})]
         res._refit = functools.partial(
-            _refit_whole, model, params=params, fixed=fixed,
-            bounds={n: res.bounds[n] for n in free if n in res.bounds},
-            separation=separation, fit_shift=fit_shift, scale_covar=scale_covar,
-            backend=backend, max_nfev=max_nfev, fit_timeout=timeout, ringing=kept)
+            _refit_whole, model, params=params, fixed=fixed, separation=separation,
+            bounds={n: res.bounds[n] for n in free if n in res.bounds}, fit_shift=fit_shift,
+            scale_covar=scale_covar, backend=backend, max_nfev=max_nfev, fit_timeout=timeout,
+            ringing=bool(res.diagnostics.get("ringing", {}).get("fitted", False)))
     if method != "covariance" or level != 0.95 or (interval_options or {}).get("estimator"):
         res.conf_interval(method, level, **(interval_options or {}))
     return res
 
 
 def _refit_whole(model, data, timeout, *, fit_timeout=None, **options):
-    """:func:`fit` of ``data`` with ``options`` and the shorter of two
-    timeouts: the fit's own and what the interval's budget has left."""
-    t = timeout if fit_timeout is None else (
-        fit_timeout if timeout is None else min(fit_timeout, timeout))
+    """:func:`fit` of ``data`` with ``options`` and the shorter of two timeouts:
+    the fit's own and what the interval's budget has left."""
+    t = timeout if fit_timeout is None else min(fit_timeout, timeout or math.inf)
     return fit(model, data, timeout=t, **options)
 
 
